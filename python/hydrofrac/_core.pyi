@@ -19,9 +19,14 @@ class Simulation:
     polygons replacing the tessellation (then nx, ny, cell, jitter, seed are ignored)."""
 
     def __init__(self, params: dict, polygons: Optional[Sequence[F64]] = None) -> None: ...
-    def step(self, n: int) -> int:
+    def step(self, n: int, until: Optional[float] = None) -> int:
         """Advance up to n steps with the GIL released (checks Ctrl-C every chunk).
-        Returns the number of steps done (fewer if a stop rule fired)."""
+        Returns the number of steps done (fewer if a stop rule fired). With ``until`` (s), also
+        returns when the fluid time reaches it or when settling ends; the quasi-static fluid
+        clock never steps past it."""
+    @property
+    def fluid_speedup(self) -> int:
+        """Fluid-time step of the last step in units of dt (1 in dynamic loading)."""
     @property
     def time(self) -> float:
         """Fluid time (s), 0 at the start of the fluid phase; stays 0 while settling."""

@@ -67,6 +67,16 @@ class Config(BaseModel):
     threshold_tensile: float = _f(0.02, "Breaking threshold t_t on the tensile strain, Eq. (4) (-)", gt=0, le=1)
     threshold_shear: float = _f(0.02, "Breaking threshold t_s on the shear strain, Eq. (4) (-)", gt=0, le=1)
     threshold_angle: float = _f(0.02, "Breaking threshold t_a on the end rotation, Eq. (4) (rad)", gt=0, le=1)
+    threshold_distribution: Literal["uniform", "power_law", "weibull"] = _f(
+        "uniform", "Per-beam factor on the three thresholds: uniform (the same thresholds for every "
+        "beam, the paper), power_law (density (r+1) f^r on (0, 1], r = threshold_exponent), weibull "
+        "(scale 1, modulus threshold_weibull_modulus); drawn from the seed")
+    threshold_exponent: float = _f(-0.7, "Exponent r of the power-law threshold distribution (-)", gt=-1)
+    threshold_weibull_modulus: float = _f(3.0, "Modulus m of the Weibull threshold distribution (-)", gt=0)
+    bond_rest_state: Literal["tessellation", "settled"] = _f(
+        "tessellation", "When the beams become stress-free: tessellation (as built, the paper: beams "
+        "carry the tectonic load too) or settled (cemented in the packing settled under the tectonic "
+        "stress, which then stays in the contacts; beams carry only what the fluid adds)")
     # --- tectonic stress
     sigma_x: float = _f(0.0, "Stress on the border elements normal to x, compressive positive (Pa)", ge=0)
     sigma_y: float = _f(0.0, "Stress on the border elements normal to y, compressive positive (Pa)", ge=0)
@@ -103,6 +113,17 @@ class Config(BaseModel):
     target_volume: Optional[float] = _f(None, "Stop when the fracture volume V reaches this (m^3); "
                                         "None = no limit", gt=0)
     stop_at_breakthrough: bool = _f(True, "Stop when the fluid reaches the domain edge")
+    loading: Literal["dynamic", "quasi_static"] = _f(
+        "dynamic", "Fluid clock: dynamic (one step of dt advances the fluid time by dt, the paper) or "
+        "quasi_static (while the rock is at rest a step advances the fluid time by up to "
+        "quasi_static_max_speedup dt; any break or imbalance drops back to dt; docs/MODEL.md)")
+    quasi_static_max_speedup: int = _f(1000, "Largest fluid-time step of the quasi-static loading (dt)",
+                                       ge=1, le=1_000_000)
+    quasi_static_force_tolerance: float = _f(
+        1e-3, "The rock is at rest while every net polygon force is below this fraction of the load "
+        "scale (pressure or stress x mean polygon size x h) (-)", gt=0)
+    quasi_static_quiet_steps: int = _f(200, "Steps without a break before the fluid clock may speed "
+                                       "up (steps)", ge=0)
     # --- run loop and outputs (Python only)
     record_every: float = _f(1.0, "Interval between history rows (s of fluid time)", gt=0)
     snapshot_every: Optional[float] = _f(10.0, "Interval between snapshots (s); None = only the last", gt=0)
@@ -166,7 +187,8 @@ CORE_KEYS = tuple(k for k in Config.model_fields if k not in PYTHON_ONLY_KEYS)
 TABLES: dict[str, tuple[str, ...]] = {
     "rock": ("nx", "ny", "cell", "seed", "jitter", "thickness", "density", "young_modulus",
              "shear_modulus", "granular_modulus", "contact_law", "damping", "threshold_tensile",
-             "threshold_shear", "threshold_angle"),
+             "threshold_shear", "threshold_angle", "threshold_distribution", "threshold_exponent",
+             "threshold_weibull_modulus", "bond_rest_state"),
     "stress": ("sigma_x", "sigma_y", "border_width", "stress_ramp_time", "settle_tolerance",
                "settle_max_time"),
     "fluid": ("fluid_model", "p0", "injection_rate", "column_section", "fluid_density", "gravity",
@@ -175,7 +197,9 @@ TABLES: dict[str, tuple[str, ...]] = {
                 "leakoff_every"),
     "run": ("dt", "force_dt", "neighbor_skin", "t_end", "stop_at_equilibrium",
             "equilibrium_window", "equilibrium_tolerance", "target_volume",
-            "stop_at_breakthrough", "record_every", "snapshot_every", "checkpoint_every", "vtk"),
+            "stop_at_breakthrough", "loading", "quasi_static_max_speedup",
+            "quasi_static_force_tolerance", "quasi_static_quiet_steps", "record_every",
+            "snapshot_every", "checkpoint_every", "vtk"),
 }
 TABLE_OF = {key: table for table, keys in TABLES.items() for key in keys}
 

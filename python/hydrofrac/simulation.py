@@ -337,16 +337,20 @@ class _RunLoop:
             st.next_checkpoint = self._next_index(self.checkpoint_every)  # type: ignore[arg-type]
             self.sim.checkpoint(self.checkpoint_path)  # type: ignore[arg-type]
 
-    def _steps_to_next_target(self) -> int:
+    def _next_target(self) -> tuple[int, float]:
+        """(most steps, fluid time) of the next chunk: the core returns when the fluid time
+        reaches the next record, snapshot, checkpoint or end time, or when settling ends (the
+        first row lands at t = 0); the quasi-static clock never steps past it."""
         dt, t = self.core.dt, self.core.time
         if self.core.phase == "settling":
-            return 1  # the fluid clock starts when settling ends: the first row lands at t = 0
+            return _MAX_CHUNK, 0.0
         targets = [self.until, self.state.next_record * self.record_every]
         for index, every in ((self.state.next_snapshot, self.snapshot_every),
                              (self.state.next_checkpoint, self.checkpoint_every)):
             if every is not None:
                 targets.append(index * every)
-        return max(1, min(_MAX_CHUNK, round((min(targets) - t) / dt)))
+        target = min(targets)
+        return max(1, min(_MAX_CHUNK, round((target - t) / dt))), target
 
     def _finish_records(self) -> None:
         """Final row and snapshot at the end time, unless already taken there."""
@@ -370,7 +374,8 @@ class _RunLoop:
                 self._handle_due()
                 if core.phase == "stopped" or core.time >= self.until - self.eps:
                     break
-                core.step(self._steps_to_next_target())
+                steps, target = self._next_target()
+                core.step(steps, until=target)
                 st.wall_time += _wall.perf_counter() - start
                 start = _wall.perf_counter()
                 if self.bar:

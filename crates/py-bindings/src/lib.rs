@@ -97,6 +97,10 @@ fn parse_params(dict: &Bound<'_, PyDict>) -> PyResult<(Params, Lattice)> {
                     return Err(PyValueError::new_err(format!("seed: must be >= 0, got {s}")));
                 }
                 lattice.seed = s as u64;
+                // The per-beam threshold factors follow the rock's seed unless given apart.
+                if !dict.contains("threshold_seed")? {
+                    params.threshold_seed = s as u64;
+                }
             }
             "cell" | "jitter" => {
                 let x: f64 = v.extract().map_err(|_| PyValueError::new_err(format!("{key}: must be a number, got {v}")))?;

@@ -105,9 +105,14 @@ impl PySimulation {
     }
 
     /// Advance up to n steps with the GIL released; Ctrl-C is honoured between chunks.
-    fn step(&mut self, py: Python<'_>, n: i64) -> PyResult<u64> {
+    /// With `until` (s): return early when the fluid time reaches it or settling ends.
+    #[pyo3(signature = (n, until = None))]
+    fn step(&mut self, py: Python<'_>, n: i64, until: Option<f64>) -> PyResult<u64> {
         if n < 0 {
             return Err(PyValueError::new_err(format!("n: must be >= 0, got {n}")));
+        }
+        if until.is_some_and(|t| t.is_nan()) {
+            return Err(PyValueError::new_err("until: must be a number or None, got nan"));
         }
         if let Some(why) = &self.failed {
             return Err(SimulationError::new_err(format!(
@@ -122,28 +127,32 @@ impl PySimulation {
             let result = py.detach(|| {
                 guarded(|| {
                     // Small slices until the wall-time budget is spent, so that Ctrl-C lands fast
-                    // at any system size.
-                    let mut did = 0u64;
-                    while done + did < total {
+                    // at any system size. `early`: the core returned before the slice was done.
+                    let (mut did, mut early) = (0u64, false);
+                    while done + did < total && !early {
                         let slice = SIGNAL_CHECK_CHUNK.min(total - done - did);
-                        let d = sim.step(slice)?;
+                        let d = match until {
+                            Some(t) => sim.advance(slice, t)?,
+                            None => sim.step(slice)?,
+                        };
                         did += d;
-                        if d < slice || Instant::now() >= budget_end {
+                        early = d < slice;
+                        if Instant::now() >= budget_end {
                             break;
                         }
                     }
-                    Ok(did)
+                    Ok((did, early))
                 })
             });
-            let did = match result {
-                Ok(did) => did,
+            let (did, early) = match result {
+                Ok(out) => out,
                 Err(e) => {
                     self.failed = Some(e.to_string());
                     return Err(e);
                 }
             };
             done += did;
-            if self.sim.state.phase == Phase::Stopped {
+            if early || self.sim.state.phase == Phase::Stopped {
                 break;
             }
             py.check_signals()?;
@@ -421,6 +430,12 @@ impl PySimulation {
             out.append(points_to_array(py, &br.polygon(s)))?;
         }
         Ok(out)
+    }
+
+    /// Fluid-time step of the last step in units of dt (1 in dynamic loading).
+    #[getter]
+    fn fluid_speedup(&self) -> u64 {
+        self.sim.state.clock.speedup
     }
 
     /// Seconds spent in each named stage.

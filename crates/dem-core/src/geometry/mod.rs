@@ -4,7 +4,9 @@
 pub mod clip;
 pub mod polygon;
 pub mod rng;
+pub mod segment;
 pub mod vec2;
 pub mod voronoi;
 
+pub use segment::segments_cross;
 pub use vec2::Vec2;

@@ -1,7 +1,8 @@
 //! The cohesive beams as plain arrays: one per pair of polygons sharing a side (Sec. II).
 
 use super::bodies::Bodies;
-use super::params::Params;
+use super::params::{Params, ThresholdDistribution};
+use crate::geometry::rng::SplitMix64;
 use crate::geometry::Vec2;
 
 /// How a beam broke (Eq. (4)).
@@ -82,6 +83,8 @@ pub struct Beams {
     /// Length of the shared side (m).
     pub side_length: Vec<f64>,
     pub stiffness: Vec<BeamStiffness>,
+    /// Factor on the three breaking thresholds (1 for every beam with the uniform distribution).
+    pub threshold_factor: Vec<f64>,
     /// False once broken (or removed with the hole); broken beams never heal.
     pub intact: Vec<bool>,
     /// Removed with the hole polygon at t = 0 (not counted as broken).
@@ -119,12 +122,50 @@ impl Beams {
         self.rest_angle_j.push(bodies.angle[j]);
         self.side_length.push(side);
         self.stiffness.push(BeamStiffness::new(params, l0, side));
+        self.threshold_factor.push(1.0);
         self.intact.push(true);
         self.removed.push(false);
         self.strain_tensile.push(0.0);
         self.strain_shear.push(0.0);
         self.end_rotation.push(0.0);
         self.energy.push(0.0);
+    }
+
+    /// Draws every beam's threshold factor from `params.threshold_distribution`, in beam order
+    /// from one SplitMix64 stream of `threshold_seed`: the same factors on every platform.
+    pub fn draw_threshold_factors(&mut self, params: &Params) {
+        // A distinct stream from the tessellation's, which uses the plain seed.
+        let mut rng = SplitMix64::new(params.threshold_seed ^ 0x7468_7265_7368_6f6c);
+        for f in &mut self.threshold_factor {
+            // u in (0, 1]: never exactly zero, so a factor is never 0 or infinite.
+            let u = 1.0 - rng.next_f64();
+            *f = match params.threshold_distribution {
+                ThresholdDistribution::Uniform => 1.0,
+                // Inverse of the CDF f^(r+1) on (0, 1].
+                ThresholdDistribution::PowerLaw => u.powf(1.0 / (params.threshold_exponent + 1.0)),
+                // Inverse of the CDF 1 - exp(-f^m).
+                ThresholdDistribution::Weibull => (-u.ln()).powf(1.0 / params.threshold_weibull_modulus),
+            };
+        }
+    }
+
+    /// Makes every beam stress-free in the current configuration: rest length, direction and
+    /// angles taken from the polygons as they are now (bonds cemented in the settled packing).
+    pub fn set_rest_state_to_current(&mut self, bodies: &Bodies, params: &Params) {
+        for b in 0..self.len() {
+            let (i, j) = (self.body_i[b], self.body_j[b]);
+            let d = bodies.position[j] - bodies.position[i];
+            let l0 = d.norm();
+            self.rest_length[b] = l0;
+            self.rest_direction[b] = d * (1.0 / l0);
+            self.rest_angle_i[b] = bodies.angle[i];
+            self.rest_angle_j[b] = bodies.angle[j];
+            self.stiffness[b] = BeamStiffness::new(params, l0, self.side_length[b]);
+            self.strain_tensile[b] = 0.0;
+            self.strain_shear[b] = 0.0;
+            self.end_rotation[b] = 0.0;
+            self.energy[b] = 0.0;
+        }
     }
 
     pub fn n_broken(&self) -> usize {

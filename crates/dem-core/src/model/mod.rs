@@ -15,7 +15,7 @@ use crate::geometry::voronoi::Tessellation;
 pub use beams::{Beams, BreakMode};
 pub use bodies::Bodies;
 pub use borders::Borders;
-pub use params::{ContactLaw, FluidModel, Params};
+pub use params::{BondRestState, ContactLaw, FluidModel, Loading, Params, ThresholdDistribution};
 pub use topology::Topology;
 pub use values::Value;
 
@@ -65,6 +65,7 @@ impl Model {
                 beams.push(&bodies, &params, (c, d), (k_c, k_d), side);
             }
         }
+        beams.draw_threshold_factors(&params);
         let borders = Borders::new(
             tessellation.domain,
             params.border_width,

@@ -64,6 +64,90 @@ impl ContactLaw {
     }
 }
 
+/// When the beams take their rest state (docs/MODEL.md §2a).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BondRestState {
+    /// Stress-free in the tessellation as built (the paper): beams carry the tectonic load too.
+    Tessellation,
+    /// Cemented in the settled, confined packing: beams act from t = 0 and carry only what the
+    /// fluid adds; the tectonic load is locked in the contacts.
+    Settled,
+}
+
+impl BondRestState {
+    pub fn parse(name: &str) -> Result<Self> {
+        match name {
+            "tessellation" => Ok(BondRestState::Tessellation),
+            "settled" => Ok(BondRestState::Settled),
+            other => Err(DemError::param("bond_rest_state", format!("must be tessellation or settled; got {other:?}"))),
+        }
+    }
+    pub fn name(self) -> &'static str {
+        match self {
+            BondRestState::Tessellation => "tessellation",
+            BondRestState::Settled => "settled",
+        }
+    }
+}
+
+/// How the fluid clock advances against the mechanical step (docs/MODEL.md §11).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Loading {
+    /// One step of `dt` advances the fluid time by `dt` (the paper).
+    Dynamic,
+    /// While the rock is at rest, one step advances the fluid time by up to
+    /// `quasi_static_max_speedup * dt`; any break or imbalance drops it back to `dt`.
+    QuasiStatic,
+}
+
+impl Loading {
+    pub fn parse(name: &str) -> Result<Self> {
+        match name {
+            "dynamic" => Ok(Loading::Dynamic),
+            "quasi_static" => Ok(Loading::QuasiStatic),
+            other => Err(DemError::param("loading", format!("must be dynamic or quasi_static; got {other:?}"))),
+        }
+    }
+    pub fn name(self) -> &'static str {
+        match self {
+            Loading::Dynamic => "dynamic",
+            Loading::QuasiStatic => "quasi_static",
+        }
+    }
+}
+
+/// Distribution of the per-beam factor on the breaking thresholds (docs/MODEL.md §3).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ThresholdDistribution {
+    /// Every beam has the nominal thresholds (the paper).
+    Uniform,
+    /// Factor with density `(r + 1) f^r` on (0, 1] (Tzschichholz & Herrmann), r = `threshold_exponent`.
+    PowerLaw,
+    /// Weibull factor with scale 1 and modulus `threshold_weibull_modulus`.
+    Weibull,
+}
+
+impl ThresholdDistribution {
+    pub fn parse(name: &str) -> Result<Self> {
+        match name {
+            "uniform" => Ok(ThresholdDistribution::Uniform),
+            "power_law" => Ok(ThresholdDistribution::PowerLaw),
+            "weibull" => Ok(ThresholdDistribution::Weibull),
+            other => Err(DemError::param(
+                "threshold_distribution",
+                format!("must be one of uniform, power_law, weibull; got {other:?}"),
+            )),
+        }
+    }
+    pub fn name(self) -> &'static str {
+        match self {
+            ThresholdDistribution::Uniform => "uniform",
+            ThresholdDistribution::PowerLaw => "power_law",
+            ThresholdDistribution::Weibull => "weibull",
+        }
+    }
+}
+
 /// Parameters of one simulation (SI units throughout).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Params {
@@ -86,6 +170,16 @@ pub struct Params {
     pub threshold_tensile: f64,
     pub threshold_shear: f64,
     pub threshold_angle: f64,
+    /// Per-beam factor on the three thresholds, drawn once per beam from `threshold_seed`.
+    pub threshold_distribution: ThresholdDistribution,
+    /// Exponent r of the power law (r > -1).
+    pub threshold_exponent: f64,
+    /// Weibull modulus m (> 0).
+    pub threshold_weibull_modulus: f64,
+    /// Seed of the per-beam threshold factors.
+    pub threshold_seed: u64,
+    /// When the beams take their rest state.
+    pub bond_rest_state: BondRestState,
     // tectonic stress
     /// Stresses pushing the border elements normal to x and to y (Pa, compressive positive).
     pub sigma_x: f64,
@@ -142,6 +236,15 @@ pub struct Params {
     pub target_volume: f64,
     /// Stop when the fluid reaches the domain edge.
     pub stop_at_breakthrough: bool,
+    // loading
+    pub loading: Loading,
+    /// Largest fluid-time step, in units of dt, of the quasi-static loading.
+    pub quasi_static_max_speedup: u64,
+    /// The rock counts as at rest while every polygon's net force is below this fraction of the
+    /// load scale (pressure or stress times a mean side times h).
+    pub quasi_static_force_tolerance: f64,
+    /// Steps without a break before the fluid clock may speed up again.
+    pub quasi_static_quiet_steps: u64,
 }
 
 impl Default for Params {
@@ -157,6 +260,11 @@ impl Default for Params {
             threshold_tensile: 0.02,
             threshold_shear: 0.02,
             threshold_angle: 0.02,
+            threshold_distribution: ThresholdDistribution::Uniform,
+            threshold_exponent: -0.7,
+            threshold_weibull_modulus: 3.0,
+            threshold_seed: 1,
+            bond_rest_state: BondRestState::Tessellation,
             sigma_x: 0.0,
             sigma_y: 0.0,
             border_width: 6.0,
@@ -185,6 +293,10 @@ impl Default for Params {
             equilibrium_tolerance: 1e-3,
             target_volume: f64::INFINITY,
             stop_at_breakthrough: true,
+            loading: Loading::Dynamic,
+            quasi_static_max_speedup: 1000,
+            quasi_static_force_tolerance: 1e-3,
+            quasi_static_quiet_steps: 200,
         }
     }
 }
@@ -273,6 +385,20 @@ impl Params {
         positive("equilibrium_window", self.equilibrium_window)?;
         positive("equilibrium_tolerance", self.equilibrium_tolerance)?;
         positive_or_inf("target_volume", self.target_volume)?;
+        if !(self.threshold_exponent.is_finite() && self.threshold_exponent > -1.0) {
+            return Err(DemError::param(
+                "threshold_exponent",
+                format!("must be a finite number > -1, got {}", self.threshold_exponent),
+            ));
+        }
+        positive("threshold_weibull_modulus", self.threshold_weibull_modulus)?;
+        if self.quasi_static_max_speedup == 0 || self.quasi_static_max_speedup > 1_000_000 {
+            return Err(DemError::param(
+                "quasi_static_max_speedup",
+                format!("must be an integer in 1..=1000000, got {}", self.quasi_static_max_speedup),
+            ));
+        }
+        positive("quasi_static_force_tolerance", self.quasi_static_force_tolerance)?;
         Ok(())
     }
 }

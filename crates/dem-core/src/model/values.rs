@@ -1,7 +1,7 @@
 //! Parameters by name: the one table that maps config names to [`Params`] fields, used by the
 //! Python bindings (dict -> Params) and by checkpoints (Params -> text -> Params).
 
-use super::params::{ContactLaw, FluidModel, Params};
+use super::params::{BondRestState, ContactLaw, FluidModel, Loading, Params, ThresholdDistribution};
 use crate::error::{DemError, Result};
 
 /// A config value as it arrives from Python or a checkpoint.
@@ -40,7 +40,8 @@ impl Value {
 macro_rules! float_fields {
     ($m:ident) => {
         $m!(thickness, density, young_modulus, shear_modulus, granular_modulus, damping,
-            threshold_tensile, threshold_shear, threshold_angle, sigma_x, sigma_y, border_width,
+            threshold_tensile, threshold_shear, threshold_angle, threshold_exponent,
+            threshold_weibull_modulus, quasi_static_force_tolerance, sigma_x, sigma_y, border_width,
             stress_ramp_time, settle_tolerance, settle_max_time, p0, injection_rate, column_section,
             fluid_density, gravity, permeability, viscosity, reservoir_pressure, leakoff_spacing,
             dt, t_end, equilibrium_window, equilibrium_tolerance, target_volume)
@@ -61,6 +62,15 @@ impl Params {
         bool_fields!(try_bool);
         match (name, value) {
             ("leakoff_every", v) => self.leakoff_every = v.count(name)?,
+            ("threshold_seed", v) => self.threshold_seed = v.count(name)?,
+            ("quasi_static_max_speedup", v) => self.quasi_static_max_speedup = v.count(name)?,
+            ("quasi_static_quiet_steps", v) => self.quasi_static_quiet_steps = v.count(name)?,
+            ("threshold_distribution", Value::Str(s)) => self.threshold_distribution = ThresholdDistribution::parse(s)?,
+            ("bond_rest_state", Value::Str(s)) => self.bond_rest_state = BondRestState::parse(s)?,
+            ("loading", Value::Str(s)) => self.loading = Loading::parse(s)?,
+            ("threshold_distribution" | "bond_rest_state" | "loading", v) => {
+                return Err(DemError::param(name, format!("must be a string, got {v:?}")))
+            }
             ("fluid_model", Value::Str(s)) => self.fluid_model = FluidModel::parse(s)?,
             ("contact_law", Value::Str(s)) => self.contact_law = ContactLaw::parse(s)?,
             ("contact_law", v) => return Err(DemError::param(name, format!("must be a string, got {v:?}"))),
@@ -83,6 +93,12 @@ impl Params {
         float_fields!(push_float);
         bool_fields!(push_bool);
         out.push(("leakoff_every", Value::Int(self.leakoff_every as i64)));
+        out.push(("threshold_seed", Value::Int(self.threshold_seed as i64)));
+        out.push(("quasi_static_max_speedup", Value::Int(self.quasi_static_max_speedup as i64)));
+        out.push(("quasi_static_quiet_steps", Value::Int(self.quasi_static_quiet_steps as i64)));
+        out.push(("threshold_distribution", Value::Str(self.threshold_distribution.name().to_string())));
+        out.push(("bond_rest_state", Value::Str(self.bond_rest_state.name().to_string())));
+        out.push(("loading", Value::Str(self.loading.name().to_string())));
         out.push(("contact_law", Value::Str(self.contact_law.name().to_string())));
         out.push(("fluid_model", Value::Str(self.fluid_model.name().to_string())));
         out.push(("hole", self.hole.map_or(Value::Null, Value::Point)));

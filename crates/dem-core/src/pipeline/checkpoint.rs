@@ -233,6 +233,16 @@ impl Simulation {
         w.u64(s.leakoff_loops.len() as u64);
         s.leakoff_loops.iter().for_each(|l| w.vec2s(l));
         w.f64(self.neighbors.skin);
+        // Clocks and the quasi-static controller, then the beams' rest state (it differs from
+        // the tessellation's when the bonds formed in the settled packing).
+        w.u64(s.fluid_ticks);
+        w.u64(s.settle_steps);
+        w.u64(s.clock.speedup);
+        w.u64(s.clock.quiet_steps);
+        w.f64s(&beams.rest_length);
+        w.vec2s(&beams.rest_direction);
+        w.f64s(&beams.rest_angle_i);
+        w.f64s(&beams.rest_angle_j);
         w.0
     }
 
@@ -388,6 +398,29 @@ impl Simulation {
             .collect::<Result<_>>()?;
         s.leakoff_loops = (0..r.len()?).map(|_| r.vec2s()).collect::<Result<_>>()?;
         sim.neighbors = super::neighbors::NeighborList::new(r.f64()?);
+        let s = &mut sim.state;
+        s.fluid_ticks = r.u64()?;
+        s.settle_steps = r.u64()?;
+        s.clock.speedup = r.u64()?;
+        s.clock.quiet_steps = r.u64()?;
+        if s.clock.speedup == 0 || s.time != s.fluid_ticks as f64 * sim.model.params.dt {
+            return Err(DemError::Checkpoint("fluid clock does not match the fluid time".into()));
+        }
+        let beams = &mut sim.model.beams;
+        let rest_length = r.f64s()?;
+        let rest_direction = r.vec2s()?;
+        let rest_angle_i = r.f64s()?;
+        let rest_angle_j = r.f64s()?;
+        let lengths = [rest_length.len(), rest_direction.len(), rest_angle_i.len(), rest_angle_j.len()];
+        if lengths.iter().any(|&len| len != n_beams) || rest_length.iter().any(|&l| !(l.is_finite() && l > 0.0)) {
+            return Err(DemError::Checkpoint("beam rest state does not match the beams".into()));
+        }
+        let params = sim.model.params.clone();
+        for b in 0..n_beams {
+            beams.stiffness[b] = crate::model::beams::BeamStiffness::new(&params, rest_length[b], beams.side_length[b]);
+        }
+        (beams.rest_length, beams.rest_direction, beams.rest_angle_i, beams.rest_angle_j) =
+            (rest_length, rest_direction, rest_angle_i, rest_angle_j);
         sim.refresh_leakoff()?;
         Ok(sim)
     }

@@ -4,8 +4,10 @@ pub mod calibration;
 pub mod checkpoint;
 pub mod forces;
 pub mod integrate;
+pub mod loading;
 pub mod neighbors;
 pub mod simulation;
+pub mod stop_rules;
 pub mod timers;
 
 pub use simulation::{BreakEvent, Phase, RunState, Simulation, StopReason};

@@ -1,18 +1,42 @@
 //! The simulation: model + run state + scratch, and the step as a short list of named stages.
+//!
+//! One step (`Simulation::step_once`) runs, in this order, each stage timed under its name
+//! (`timers::Stage`):
+//!
+//! 1. `drift` — positions from the half-step velocities (velocity Verlet, Eq. (7));
+//! 2. `neighbors` — the Verlet list, rebuilt only when something moved half a skin;
+//! 3. force stages at the new positions: `beam_forces` (Eq. 2), `overlap_contacts` (Eq. 5),
+//!    `border_elements` (tectonic stress), `fluid_pressure` (Eq. 8);
+//! 4. `kick` — velocities from the new forces, with the damping of Eq. (6);
+//! 5. `breaking` — Eq. (4) on the strains of the force stage (physics::breaking);
+//! 6. `fluid_region` — the fluid enters newly broken connected sides; boundary walk; V;
+//! 7. `fluid_clock` — how far the fluid time advances this step (1 dt in dynamic loading; up
+//!    to `quasi_static_max_speedup` dt in quasi-static loading, pipeline::loading); the end of
+//!    settling (t = 0) is decided here;
+//! 8. `leakoff` — Darcy loss rate, Eqs. (10)-(13), integrated over the fluid-time step;
+//! 9. `pressure_law` — Eq. (9) or (14) at the new fluid time;
+//! 10. `stop_rules` — end time, target volume, breakthrough, equilibrium (pipeline::stop_rules).
+//!
+//! Breaking follows the kick so that a break acts from the next step's forces on, and the
+//! pressure law follows the leak-off so that Eq. (14) sees this step's V_lost.
 
 use super::forces::{self, BeamIncidence, ForceScratch};
 use super::integrate;
+use super::loading::FluidClock;
 use super::neighbors::NeighborList;
+use super::stop_rules::{self, StopInputs};
+pub use super::stop_rules::StopReason;
 use super::timers::{Stage, StageTimers};
 use crate::error::{DemError, Result};
 use crate::fluid::leakoff::{LeakoffSolver, OuterBoundary};
 use crate::fluid::pressure::pressure;
 use crate::fluid::region::FluidRegion;
 use crate::geometry::voronoi::{self, Tessellation};
-use crate::geometry::Vec2;
-use crate::model::{BreakMode, FluidModel, Model, Params};
+use crate::geometry::{segments_cross, Vec2};
+use crate::model::{BondRestState, FluidModel, Model, Params};
+pub use crate::physics::breaking::BreakEvent;
+use crate::physics::breaking::break_beams;
 use crate::physics::stability::critical_time_step;
-use std::time::Instant;
 
 /// Where a run is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -25,48 +49,19 @@ pub enum Phase {
     Stopped,
 }
 
-/// Which stop rule ended the run.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum StopReason {
-    EndTime,
-    Equilibrium,
-    TargetVolume,
-    Breakthrough,
-}
-
-impl StopReason {
-    pub fn name(self) -> &'static str {
-        match self {
-            StopReason::EndTime => "t_end",
-            StopReason::Equilibrium => "equilibrium",
-            StopReason::TargetVolume => "target_volume",
-            StopReason::Breakthrough => "breakthrough",
-        }
-    }
-}
-
-/// One broken beam.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct BreakEvent {
-    /// Fluid time (s; 0 while settling) and step of the break.
-    pub time: f64,
-    pub step: u64,
-    pub beam: usize,
-    pub mode: BreakMode,
-    /// Midpoint of the shared side.
-    pub position: Vec2,
-    /// Strain energy the beam held (J).
-    pub energy: f64,
-}
-
 /// Everything that changes during a run besides the polygons and beams.
 #[derive(Clone, Debug)]
 pub struct RunState {
     pub step: u64,
-    /// Fluid time (s), 0 at the start of the fluid phase.
+    /// Fluid time (s), 0 at the start of the fluid phase: always `fluid_ticks * dt`.
     pub time: f64,
-    /// Time spent settling before t = 0 (s).
+    /// Fluid time in units of dt (one per step in dynamic loading).
+    pub fluid_ticks: u64,
+    /// Time spent settling before t = 0 (s): `settle_steps * dt`.
     pub settle_time: f64,
+    pub settle_steps: u64,
+    /// The quasi-static loading's controller.
+    pub clock: FluidClock,
     pub phase: Phase,
     pub stop_reason: Option<StopReason>,
     pub pressure: f64,
@@ -104,9 +99,10 @@ pub struct Simulation {
     pub critical_dt: f64,
     incidence: BeamIncidence,
     scratch: ForceScratch,
+    /// Mean polygon size sqrt(area) (m): with the load it makes the force scale of the
+    /// quasi-static loading's rest test.
+    mean_size: f64,
     leakoff: Option<LeakoffSolver>,
-    /// Worker pool the steps run in (made on the first step; not state).
-    pool: Option<std::sync::Arc<rayon::ThreadPool>>,
 }
 
 impl Simulation {
@@ -145,7 +141,10 @@ impl Simulation {
             state: RunState {
                 step: 0,
                 time: 0.0,
+                fluid_ticks: 0,
                 settle_time: 0.0,
+                settle_steps: 0,
+                clock: FluidClock::default(),
                 phase: if settling { Phase::Settling } else { Phase::Running },
                 stop_reason: None,
                 pressure: 0.0,
@@ -167,9 +166,9 @@ impl Simulation {
             critical_dt,
             incidence,
             scratch: ForceScratch::default(),
+            mean_size,
             leakoff,
             model,
-            pool: None,
         };
         if !settling {
             sim.start_fluid()?;
@@ -187,28 +186,35 @@ impl Simulation {
     /// `RAYON_NUM_THREADS` and an enclosing `ThreadPool::install` decide), entered once per call:
     /// the parallel stages then start from a worker instead of waking the pool every stage.
     pub fn step(&mut self, n: u64) -> Result<u64> {
-        let threads = rayon::current_num_threads();
-        if self.pool.as_ref().is_none_or(|p| p.current_num_threads() != threads) {
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .map_err(|e| DemError::Solver(format!("cannot start {threads} threads: {e}")))?;
-            self.pool = Some(std::sync::Arc::new(pool));
-        }
-        let pool = self.pool.clone().expect("pool just made");
+        self.run_steps(n, f64::INFINITY, false)
+    }
+
+    /// Advances up to `n` steps, returning early when a stop rule fires, when the phase changes
+    /// (settling ends) or when the fluid time reaches `until` (s). The quasi-static clock never
+    /// steps past `until`, so records land on their times. Returns the steps done.
+    pub fn advance(&mut self, n: u64, until: f64) -> Result<u64> {
+        self.run_steps(n, until, true)
+    }
+
+    fn run_steps(&mut self, n: u64, until: f64, stop_at_phase_change: bool) -> Result<u64> {
+        let pool = shared_pool()?;
         pool.install(|| {
             for done in 0..n {
-                if self.state.phase == Phase::Stopped {
+                let phase = self.state.phase;
+                if phase == Phase::Stopped || (phase == Phase::Running && self.state.time >= until - 0.5 * self.model.params.dt) {
                     return Ok(done);
                 }
-                self.step_once()?;
+                self.step_once(until)?;
+                if stop_at_phase_change && self.state.phase != phase {
+                    return Ok(done + 1);
+                }
             }
             Ok(n)
         })
     }
 
-    /// One step: the stages of DESIGN §3 in order.
-    fn step_once(&mut self) -> Result<()> {
+    /// One step: the stages of the module doc, in order. `until` caps the fluid-time step.
+    fn step_once(&mut self, until: f64) -> Result<()> {
         let dt = self.model.params.dt;
         let damping = self.model.params.damping;
         if self.state.forces_stale {
@@ -231,18 +237,21 @@ impl Simulation {
             integrate::kick(bodies, damping, dt)
         });
         self.state.dissipated_energy += dissipated;
-        let start = Instant::now();
-        let broke = self.break_beams();
-        self.timers.record(Stage::Breaking, start);
-        let start = Instant::now();
-        let spread = self.update_fluid_region(broke);
-        self.timers.record(Stage::FluidRegion, start);
-        let start = Instant::now();
-        self.update_leakoff(spread)?;
-        self.timers.record(Stage::Leakoff, start);
-        let start = Instant::now();
-        let out = self.advance_clock();
-        self.timers.record(Stage::Records, start);
+        let broke = self.timed(Stage::Breaking, Self::break_beams);
+        let spread = self.timed(Stage::FluidRegion, |sim| sim.update_fluid_region(broke));
+        let ticks = self.timed(Stage::FluidClock, |sim| sim.advance_clock(broke, until))?;
+        self.timed(Stage::Leakoff, |sim| sim.update_leakoff(spread, ticks))?;
+        self.timed(Stage::PressureLaw, Self::update_pressure);
+        self.timed(Stage::StopRules, Self::apply_stop_rules);
+        Ok(())
+    }
+
+    /// Runs one stage on the whole simulation, timed under `stage`.
+    #[inline]
+    fn timed<T>(&mut self, stage: Stage, f: impl FnOnce(&mut Self) -> T) -> T {
+        let start = std::time::Instant::now();
+        let out = f(self);
+        self.timers.seconds[stage as usize] += start.elapsed().as_secs_f64();
         out
     }
 
@@ -257,7 +266,10 @@ impl Simulation {
             }
         });
         forces::reset_forces(&mut m.bodies);
-        timers.time(Stage::BeamForces, || forces::beam_forces(&mut m.bodies, &mut m.beams, &self.incidence, scratch));
+        let bonds_formed = !(self.state.phase == Phase::Settling && m.params.bond_rest_state == BondRestState::Settled);
+        if bonds_formed {
+            timers.time(Stage::BeamForces, || forces::beam_forces(&mut m.bodies, &mut m.beams, &self.incidence, scratch));
+        }
         timers.time(Stage::OverlapContacts, || forces::overlap_contacts(&mut m.bodies, &m.params, neighbors, scratch));
         let border_energy = timers.time(Stage::BorderElements, || {
             forces::border_elements(&mut m.bodies, &mut m.borders, &m.params, neighbors, ramp)
@@ -281,39 +293,10 @@ impl Simulation {
         }
     }
 
-    /// Eq. (4) on every intact beam; logs each break. Returns whether any broke.
+    /// Eq. (4) on every intact beam (physics::breaking); logs each break. Returns whether any broke.
     fn break_beams(&mut self) -> bool {
-        let (beams, bodies, p) = (&mut self.model.beams, &self.model.bodies, &self.model.params);
-        let mut broke = false;
-        for b in 0..beams.len() {
-            if !beams.intact[b] {
-                continue;
-            }
-            let mode = if beams.strain_tensile[b] > p.threshold_tensile {
-                BreakMode::Tension
-            } else if beams.strain_shear[b] > p.threshold_shear {
-                BreakMode::Shear
-            } else if beams.end_rotation[b] > p.threshold_angle {
-                BreakMode::Bending
-            } else {
-                continue;
-            };
-            beams.intact[b] = false;
-            broke = true;
-            let i = beams.body_i[b];
-            let k = beams.side_i[b];
-            let a = bodies.vertex(i, k);
-            let c = bodies.vertex(i, (k + 1) % bodies.n_vertices(i));
-            self.state.events.push(BreakEvent {
-                time: self.state.time,
-                step: self.state.step,
-                beam: b,
-                mode,
-                position: (a + c) * 0.5,
-                energy: beams.energy[b],
-            });
-        }
-        broke
+        let (m, st) = (&mut self.model, &mut self.state);
+        break_beams(&mut m.beams, &m.bodies, &m.params, st.time, st.step, &mut st.events) > 0
     }
 
     fn fluid_active(&self) -> bool {
@@ -335,13 +318,14 @@ impl Simulation {
 
     /// Leak-off rate from the cached conductance; re-rasterizes the fluid region every
     /// `leakoff_every` steps or when it spread.
-    fn update_leakoff(&mut self, spread: bool) -> Result<()> {
+    fn update_leakoff(&mut self, spread: bool, ticks: u64) -> Result<()> {
         if !self.fluid_active() {
             return Ok(());
         }
         let Some(solver) = self.leakoff.as_mut() else { return Ok(()) };
         let p = &self.model.params;
-        if spread || self.state.step % p.leakoff_every == 0 || self.state.leakoff_loops.is_empty() {
+        // The step counter was advanced by the clock stage: step - 1 is this step's index.
+        if spread || (self.state.step - 1) % p.leakoff_every == 0 || self.state.leakoff_loops.is_empty() {
             let loops = self.region.loop_points(&self.model.topology, &self.model.bodies);
             solver.update(&loops)?;
             self.state.conductance = solver.conductance();
@@ -349,31 +333,70 @@ impl Simulation {
         }
         self.state.leak_rate =
             p.thickness * p.permeability / p.viscosity * (self.state.pressure - p.reservoir_pressure) * self.state.conductance;
-        self.state.lost_volume += self.state.leak_rate * p.dt;
+        self.state.lost_volume += self.state.leak_rate * (ticks as f64 * p.dt);
         Ok(())
     }
 
-    /// Advances the clocks, updates the pressure law, settles, applies the stop rules.
-    fn advance_clock(&mut self) -> Result<()> {
+    /// Advances the step counter and the clocks; ends settling (t = 0) when the rock has
+    /// settled. Returns the fluid-time step in units of dt (0 while settling).
+    fn advance_clock(&mut self, broke: bool, until: f64) -> Result<u64> {
         let dt = self.model.params.dt;
         self.state.step += 1;
         match self.state.phase {
             Phase::Settling => {
-                self.state.settle_time += dt;
+                self.state.settle_steps += 1;
+                self.state.settle_time = self.state.settle_steps as f64 * dt;
                 if self.settled() {
                     self.start_fluid()?;
                 }
-                return Ok(());
+                Ok(0)
             }
-            Phase::Running => self.state.time += dt,
-            Phase::Stopped => return Ok(()),
+            Phase::Running => {
+                let p = &self.model.params;
+                let target = until.min(p.t_end);
+                let ticks_left = if target.is_finite() {
+                    ((target / dt).round() as u64).saturating_sub(self.state.fluid_ticks)
+                } else {
+                    u64::MAX
+                };
+                let imbalance = if p.loading == crate::model::Loading::QuasiStatic { self.imbalance() } else { 0.0 };
+                let ticks = self.state.clock.advance(p, broke, imbalance, ticks_left);
+                self.state.fluid_ticks += ticks;
+                self.state.time = self.state.fluid_ticks as f64 * dt;
+                Ok(ticks)
+            }
+            Phase::Stopped => Ok(0),
         }
-        if self.fluid_active() {
+    }
+
+    /// How far the rock is from rest: the largest net force (or torque over the polygon's
+    /// radius) on a free polygon, and the largest net border force, over the load scale
+    /// (pressure or tectonic stress times a mean polygon size times h; at least 1 MPa).
+    fn imbalance(&self) -> f64 {
+        let (b, p, br) = (&self.model.bodies, &self.model.params, &self.model.borders);
+        let stress = self.state.pressure.abs().max(p.sigma_x).max(p.sigma_y).max(1e6);
+        let force_scale = stress * self.mean_size * p.thickness;
+        let mut worst: f64 = 0.0;
+        for i in 0..b.len() {
+            if b.active[i] && !b.fixed[i] {
+                worst = worst.max(b.force[i].norm()).max(b.torque[i].abs() / b.equal_radius[i]);
+            }
+        }
+        let mut ratio = worst / force_scale;
+        for s in 0..4 {
+            if br.active[s] {
+                ratio = ratio.max(br.force[s].abs() / br.load(s, 1.0, p.thickness));
+            }
+        }
+        ratio
+    }
+
+    /// Eq. (9) or (14) at the current fluid time, volume and lost volume.
+    fn update_pressure(&mut self) {
+        if self.state.phase == Phase::Running && self.fluid_active() {
             let s = &self.state;
             self.state.pressure = pressure(&self.model.params, s.time, s.fracture_volume, s.lost_volume);
         }
-        self.apply_stop_rules();
-        Ok(())
     }
 
     fn settled(&self) -> bool {
@@ -392,8 +415,15 @@ impl Simulation {
 
     /// t = 0: removes the polygon nearest the hole point with its beams and wets its sides.
     fn start_fluid(&mut self) -> Result<()> {
+        let cemented_now = self.state.phase == Phase::Settling && self.model.params.bond_rest_state == BondRestState::Settled;
         self.state.phase = Phase::Running;
         let m = &mut self.model;
+        if cemented_now {
+            // The bonds form in the settled packing: stress-free now, the tectonic load stays in
+            // the contacts (docs/MODEL.md §2a).
+            m.beams.set_rest_state_to_current(&m.bodies, &m.params);
+            self.state.forces_stale = true;
+        }
         if m.params.fluid_model == FluidModel::None {
             return Ok(());
         }
@@ -433,44 +463,21 @@ impl Simulation {
     }
 
     fn apply_stop_rules(&mut self) {
-        let p = &self.model.params;
-        let s = &self.state;
-        let reason = if self.fluid_active() && p.stop_at_breakthrough && self.region.breakthrough {
-            Some(StopReason::Breakthrough)
-        } else if self.fluid_active() && s.fracture_volume >= p.target_volume {
-            Some(StopReason::TargetVolume)
-        } else if s.time >= p.t_end - 0.5 * p.dt {
-            Some(StopReason::EndTime)
-        } else if p.stop_at_equilibrium && self.at_equilibrium() {
-            Some(StopReason::Equilibrium)
-        } else {
-            None
+        if self.state.phase != Phase::Running {
+            return;
+        }
+        let inputs = StopInputs {
+            fluid_active: self.fluid_active(),
+            breakthrough: self.region.breakthrough,
+            fracture_volume: self.state.fracture_volume,
+            time: self.state.time,
+            pressure: self.state.pressure,
+            n_broken: self.model.beams.n_broken(),
         };
-        if let Some(r) = reason {
+        if let Some(r) = stop_rules::check(&self.model.params, &inputs, &mut self.state.equilibrium_samples) {
             self.state.stop_reason = Some(r);
             self.state.phase = Phase::Stopped;
         }
-    }
-
-    /// Pressure within `equilibrium_tolerance` and no new break over the last window.
-    fn at_equilibrium(&mut self) -> bool {
-        let p = &self.model.params;
-        let sample_every = p.equilibrium_window / 20.0;
-        let (t, pressure, broken) = (self.state.time, self.state.pressure, self.model.beams.n_broken());
-        let samples = &mut self.state.equilibrium_samples;
-        if samples.last().is_none_or(|&(last, _, _)| t - last >= sample_every * (1.0 - 1e-9)) {
-            samples.push((t, pressure, broken));
-        } else {
-            return false;
-        }
-        while samples.len() > 1 && t - samples[1].0 >= p.equilibrium_window {
-            samples.remove(0);
-        }
-        if t - samples[0].0 < p.equilibrium_window * (1.0 - 1e-9) {
-            return false;
-        }
-        let scale = pressure.abs().max(1.0);
-        samples.iter().all(|&(_, q, n)| (q - pressure).abs() <= p.equilibrium_tolerance * scale && n == broken)
     }
 
     /// Pre-cuts a crack along the segment `a`-`b`: removes (without logging a break) every
@@ -560,11 +567,21 @@ impl Simulation {
     }
 }
 
-/// Whether segments a-b and p-q intersect (touching counts).
-fn segments_cross(a: Vec2, b: Vec2, p: Vec2, q: Vec2) -> bool {
-    let d1 = (b - a).cross(p - a);
-    let d2 = (b - a).cross(q - a);
-    let d3 = (q - p).cross(a - p);
-    let d4 = (q - p).cross(b - p);
-    d1 * d2 <= 0.0 && d3 * d4 <= 0.0 && !(d1 == 0.0 && d2 == 0.0)
+/// One rayon pool per process, sized by `rayon::current_num_threads()` when first needed (and
+/// again if that changes, e.g. a different `RAYON_NUM_THREADS` inside an enclosing pool).
+fn shared_pool() -> Result<std::sync::Arc<rayon::ThreadPool>> {
+    use std::sync::{Arc, Mutex};
+    static POOL: Mutex<Option<Arc<rayon::ThreadPool>>> = Mutex::new(None);
+    let threads = rayon::current_num_threads();
+    let mut guard = POOL.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some(pool) = guard.as_ref().filter(|p| p.current_num_threads() == threads) {
+        return Ok(pool.clone());
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| DemError::Solver(format!("cannot start {threads} threads: {e}")))?;
+    let pool = Arc::new(pool);
+    *guard = Some(pool.clone());
+    Ok(pool)
 }

@@ -2,57 +2,46 @@
 
 use std::time::Instant;
 
-/// The stages of one step, in order (DESIGN §3).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Stage {
-    Drift = 0,
-    Neighbors,
-    BeamForces,
-    OverlapContacts,
-    BorderElements,
-    FluidPressure,
-    Kick,
-    Breaking,
-    FluidRegion,
-    Leakoff,
-    Records,
+macro_rules! stages {
+    ($($variant:ident => $name:literal),* $(,)?) => {
+        /// The stages of one step, in the order `Simulation::step_once` runs them
+        /// (docs/ARCHITECTURE.md, "The step").
+        #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+        pub enum Stage { $($variant),* }
+
+        impl Stage {
+            /// Every stage, in step order.
+            pub const ALL: &'static [Stage] = &[$(Stage::$variant),*];
+            /// How many stages there are.
+            pub const COUNT: usize = Stage::ALL.len();
+            /// The stage's name in `stage_times()` and `hydrofrac run --profile`.
+            pub fn name(self) -> &'static str {
+                match self { $(Stage::$variant => $name),* }
+            }
+        }
+    };
 }
 
-impl Stage {
-    pub const ALL: [Stage; 11] = [
-        Stage::Drift,
-        Stage::Neighbors,
-        Stage::BeamForces,
-        Stage::OverlapContacts,
-        Stage::BorderElements,
-        Stage::FluidPressure,
-        Stage::Kick,
-        Stage::Breaking,
-        Stage::FluidRegion,
-        Stage::Leakoff,
-        Stage::Records,
-    ];
-    pub fn name(self) -> &'static str {
-        match self {
-            Stage::Drift => "drift",
-            Stage::Neighbors => "neighbors",
-            Stage::BeamForces => "beam_forces",
-            Stage::OverlapContacts => "overlap_contacts",
-            Stage::BorderElements => "border_elements",
-            Stage::FluidPressure => "fluid_pressure",
-            Stage::Kick => "kick",
-            Stage::Breaking => "breaking",
-            Stage::FluidRegion => "fluid_region",
-            Stage::Leakoff => "leakoff",
-            Stage::Records => "records",
-        }
-    }
+stages! {
+    Drift => "drift",
+    Neighbors => "neighbors",
+    BeamForces => "beam_forces",
+    OverlapContacts => "overlap_contacts",
+    BorderElements => "border_elements",
+    FluidPressure => "fluid_pressure",
+    Kick => "kick",
+    Breaking => "breaking",
+    FluidRegion => "fluid_region",
+    FluidClock => "fluid_clock",
+    Leakoff => "leakoff",
+    PressureLaw => "pressure_law",
+    StopRules => "stop_rules",
 }
 
 /// Accumulated seconds per stage.
 #[derive(Clone, Debug, Default)]
 pub struct StageTimers {
-    pub seconds: [f64; 11],
+    pub seconds: [f64; Stage::COUNT],
 }
 
 impl StageTimers {
@@ -65,12 +54,7 @@ impl StageTimers {
         out
     }
 
-    /// Adds the time since `start` to `stage`.
-    #[inline]
-    pub fn record(&mut self, stage: Stage, start: Instant) {
-        self.seconds[stage as usize] += start.elapsed().as_secs_f64();
-    }
-
+    /// (name, seconds) of every stage, in step order.
     pub fn named(&self) -> Vec<(&'static str, f64)> {
         Stage::ALL.iter().map(|&s| (s.name(), self.seconds[s as usize])).collect()
     }

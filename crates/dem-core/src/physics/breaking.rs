@@ -1,0 +1,75 @@
+//! The breaking rule, Eq. (4): a beam breaks when its tensile strain, shear strain or end
+//! rotation exceeds its threshold (the nominal threshold times the beam's threshold factor,
+//! docs/MODEL.md §3). Checked in that order; the first that fires is the mode.
+
+use crate::geometry::Vec2;
+use crate::model::{Beams, Bodies, BreakMode, Params};
+
+/// One broken beam.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BreakEvent {
+    /// Fluid time (s; 0 while settling) and step of the break.
+    pub time: f64,
+    pub step: u64,
+    pub beam: usize,
+    pub mode: BreakMode,
+    /// Midpoint of the shared side.
+    pub position: Vec2,
+    /// Strain energy the beam held (J).
+    pub energy: f64,
+}
+
+/// The mode in which a beam with these strains breaks, if it does.
+#[inline]
+pub fn break_mode(tensile: f64, shear: f64, rotation: f64, params: &Params, factor: f64) -> Option<BreakMode> {
+    if tensile > params.threshold_tensile * factor {
+        Some(BreakMode::Tension)
+    } else if shear > params.threshold_shear * factor {
+        Some(BreakMode::Shear)
+    } else if rotation > params.threshold_angle * factor {
+        Some(BreakMode::Bending)
+    } else {
+        None
+    }
+}
+
+/// Applies Eq. (4) to every intact beam with the strains of the last force evaluation, marks
+/// the broken ones and logs them into `events`. Returns how many broke.
+pub fn break_beams(beams: &mut Beams, bodies: &Bodies, params: &Params, time: f64, step: u64, events: &mut Vec<BreakEvent>) -> usize {
+    let mut broken = 0;
+    for b in 0..beams.len() {
+        if !beams.intact[b] {
+            continue;
+        }
+        let factor = beams.threshold_factor[b];
+        let Some(mode) = break_mode(beams.strain_tensile[b], beams.strain_shear[b], beams.end_rotation[b], params, factor)
+        else {
+            continue;
+        };
+        beams.intact[b] = false;
+        broken += 1;
+        let (i, k) = (beams.body_i[b], beams.side_i[b]);
+        let a = bodies.vertex(i, k);
+        let c = bodies.vertex(i, (k + 1) % bodies.n_vertices(i));
+        events.push(BreakEvent { time, step, beam: b, mode, position: (a + c) * 0.5, energy: beams.energy[b] });
+    }
+    broken
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn modes_in_order_and_factor_scales_every_threshold() {
+        let p = Params { threshold_tensile: 0.01, threshold_shear: 0.02, threshold_angle: 0.03, ..Params::default() };
+        assert_eq!(break_mode(0.011, 0.5, 0.5, &p, 1.0), Some(BreakMode::Tension));
+        assert_eq!(break_mode(0.009, 0.021, 0.5, &p, 1.0), Some(BreakMode::Shear));
+        assert_eq!(break_mode(0.009, 0.019, 0.031, &p, 1.0), Some(BreakMode::Bending));
+        assert_eq!(break_mode(0.009, 0.019, 0.029, &p, 1.0), None);
+        // Half the factor: half of each threshold.
+        assert_eq!(break_mode(0.0051, 0.0, 0.0, &p, 0.5), Some(BreakMode::Tension));
+        assert_eq!(break_mode(0.0, 0.0101, 0.0, &p, 0.5), Some(BreakMode::Shear));
+        assert_eq!(break_mode(0.0, 0.0, 0.0149, &p, 0.5), None);
+    }
+}
