@@ -104,11 +104,14 @@ class FakeSimulation:
     def velocities(self, v):
         self._vel = np.array(v, dtype=float).reshape(self._vel.shape)
 
-    def step(self, n: int) -> int:
+    def step(self, n: int, until=None) -> int:
         done = 0
         t_end = self._p["t_end"]
         for _ in range(n):
             if self._stop:
+                break
+            settling = self._steps < self._settle
+            if until is not None and not settling and self.time >= until - 0.5 * self._p["dt"]:
                 break
             if self._steps == FakeSimulation.controls.get("interrupt_at"):
                 FakeSimulation.controls.pop("interrupt_at")
@@ -128,6 +131,8 @@ class FakeSimulation:
             done += 1
             if self.time >= t_end - 1e-12:
                 self._stop = "t_end"
+            if until is not None and settling and self._steps >= self._settle:
+                break  # the phase changed: the real core returns here too
         return done
 
     # -- geometry and records
