@@ -325,3 +325,54 @@ def stages(res, tolerance: float = 0.05, fraction: float = 0.1) -> Stages:
     peak = int(np.argmax(p))
     return Stages(float(t[0]), t_break, t_stable, float(t[-1]), float(p[peak]), float(t[peak]),
                   p_eq, tolerance)
+
+
+# --------------------------------------------------------------------------- sweep measures
+def breakdown_time(res) -> float:
+    """Fluid time (s) of the first beam break during the fluid phase; NaN if none broke.
+
+    Breaks while settling under the tectonic stress (before the fluid clock starts, stamped
+    t = 0) do not count: an event belongs to the fluid phase when its step is after the step
+    of the first fluid-phase history row (without steps: when its time is > 0).
+    """
+    events = getattr(res, "events", None)
+    if events is None or not len(events) or "time" not in events.columns:
+        return float("nan")
+    times = events["time"].to_numpy(dtype=float)
+    in_fluid_phase = times > 0
+    history = getattr(res, "history", None)
+    if "step" in events.columns and history is not None and len(history) and "step" in history:
+        first_fluid_step = float(fluid_history(res)["step"].iloc[0])
+        in_fluid_phase = events["step"].to_numpy(dtype=float) > first_fluid_step
+    return float(times[in_fluid_phase].min()) if in_fluid_phase.any() else float("nan")
+
+
+def anisotropy(res, source: str = "broken") -> float:
+    """Extent of the final fracture along x divided by its extent along y (-).
+
+    The extent along an axis is max - min of the fracture's points' coordinate on it; the
+    points are, for ``source="broken"`` (default), the end points of the broken beams' shared
+    sides in the last snapshot (``snapshot.broken``; without snapshots, the break positions
+    in ``res.events``), and for ``source="fluid"`` the vertices of the final fluid boundary
+    (``snapshot.boundary``, the loop that holds the hole, hole included). 1 for a fracture
+    as wide as it is tall, > 1 for one elongated along x (as under sigma_x > sigma_y,
+    Fig. 8). NaN when there are no such points or their extent along y is 0.
+    """
+    if source not in ("broken", "fluid"):
+        raise ValueError(f"source: must be 'broken' or 'fluid', got {source!r}")
+    snapshots = list(getattr(res, "snapshots", None) or [])
+    points = np.zeros((0, 2))
+    if snapshots:
+        last = snapshots[-1]
+        if source == "broken":
+            points = np.asarray(last.broken, dtype=float).reshape(-1, 2)
+        else:
+            points = np.asarray(last.boundary, dtype=float).reshape(-1, 2)
+    elif source == "broken":
+        events = getattr(res, "events", None)
+        if events is not None and len(events) and {"x", "y"} <= set(events.columns):
+            points = events[["x", "y"]].to_numpy(dtype=float)
+    if len(points) == 0:
+        return float("nan")
+    extent_x, extent_y = np.ptp(points, axis=0)
+    return float(extent_x / extent_y) if extent_y > 0 else float("nan")

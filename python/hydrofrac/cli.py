@@ -1,4 +1,4 @@
-"""The ``hydrofrac`` command line: run, scenarios, plot, validate.
+"""The ``hydrofrac`` command line: run, scenarios, plot, validate, sweep.
 
 Bad input ends with one line ``hydrofrac: error: <field>: <message>`` on stderr and exit
 code 2; Ctrl-C during a run writes a checkpoint and exits with 130.
@@ -193,6 +193,47 @@ def cmd_validate(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def cmd_sweep(args: argparse.Namespace) -> int:
+    """Run an ensemble (docs/SWEEPS.md): exit 0 when every point is ok, 1 when some failed."""
+    workers = None
+    if args.workers is not None:
+        workers = int(args.workers) if args.workers.isdigit() else 0
+        if workers < 1:
+            raise UsageError(f"--workers: must be an integer >= 1, got {args.workers!r}")
+        if args.scheduler:
+            raise UsageError("--workers: only without --scheduler (the cluster there has its own workers)")
+    from .sweep import load_sweep, sweep
+
+    spec = load_sweep(args.sweep)
+    try:
+        import distributed  # noqa: F401
+    except ImportError as err:
+        _err(f"dask.distributed is not available ({err}); install it with pip install 'hydrofrac[sweep]'")
+        return EXIT_FAILURE
+    out = Path(args.out) if args.out else Path("sweeps") / spec.name
+    n_points = len(spec.points())
+    print(f"hydrofrac: sweep {spec.name}: {n_points} points -> {out}")
+    sys.stdout.flush()
+    try:
+        result = sweep(spec, out, workers=workers, scheduler=args.scheduler, progress=not args.quiet)
+    except ConnectionError as err:  # no scheduler at that address
+        raise UsageError(f"--scheduler: {err}") from None
+    if spec.plot:
+        try:
+            figure = result.plot()
+            if figure is not None and not args.quiet:
+                print(f"hydrofrac: figure {figure}")
+        except Exception as err:  # never lose a sweep to a figure
+            print(f"hydrofrac: warning: plotting failed ({type(err).__name__}: {_one_line(err)})",
+                  file=sys.stderr)
+    failed = result.summary[result.summary["status"] != "ok"]
+    print(f"hydrofrac: {len(result.summary) - len(failed)} ok, {len(failed)} failed "
+          f"({result.n_skipped} done earlier); summary in {out / 'summary.csv'}")
+    for _, row in failed.head(5).iterrows():
+        print(f"hydrofrac: failed {row['point_id']}: {row['error']}", file=sys.stderr)
+    return EXIT_FAILURE if len(failed) else EXIT_OK
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argparse parser of ``hydrofrac``."""
     p = _Parser(prog="hydrofrac", description="2D DEM simulator of hydraulic fracturing")
@@ -215,6 +256,13 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("file")
     v.add_argument("--set", action="append", metavar="NAME=VALUE")
     v.set_defaults(func=cmd_validate)
+    sw = sub.add_parser("sweep", help="run an ensemble of runs on Dask (docs/SWEEPS.md)")
+    sw.add_argument("sweep", help="sweep TOML file or bundled sweep name (fig6, fig8)")
+    sw.add_argument("--out", help="sweep directory (default sweeps/<name>; a rerun skips finished points)")
+    sw.add_argument("--workers", help="worker processes of the local cluster (default: the cores)")
+    sw.add_argument("--scheduler", metavar="ADDRESS", help="submit to this Dask scheduler instead")
+    sw.add_argument("--quiet", action="store_true", help="no progress bar")
+    sw.set_defaults(func=cmd_sweep)
     return p
 
 
