@@ -9,7 +9,6 @@ import os
 import socket
 import subprocess
 import sys
-import time
 import types
 from pathlib import Path
 
@@ -22,7 +21,6 @@ from conftest import PYTHON_SRC, cli_env, run_cli_subprocess
 
 distributed = pytest.importorskip("distributed")
 pytest.importorskip("pyarrow")
-pytestmark = pytest.mark.usefixtures("real_core")
 
 from hydrofrac.sweep import RESULT_COLUMNS, load_sweep, parse_sweep, run_point  # noqa: E402
 
@@ -198,7 +196,7 @@ def test_rerun_skips_finished_points_and_retries_failed_ones(first_sweep, dask_p
     pd.testing.assert_frame_equal(kept, first.summary.set_index("point_id").loc[ok_ids])
 
 
-def test_cli_sweep_by_scheduler_address(tmp_path, dask_pair):
+def test_cli_sweep_by_scheduler_address(real_core, tmp_path, dask_pair):
     (tmp_path / "s.toml").write_text('scenario = "quick"\nseeds = [4]\n[set]\nt_end = 0.05\n'
                                      'vtk = false\n[grid]\ndt = [1e-4, -1.0]\n')
     proc = run_cli_subprocess("sweep", tmp_path / "s.toml", "--out", tmp_path / "out",
@@ -273,7 +271,7 @@ def test_any_config_key_can_be_a_grid_axis():
 
 
 # ------------------------------------------------------------------ bundled sweeps
-def test_bundled_sweeps_are_the_papers_figures(cli):
+def test_bundled_sweeps_are_the_papers_figures(real_core, cli):
     from hydrofrac.config import tomllib
     from importlib import resources
 
@@ -288,7 +286,7 @@ def test_bundled_sweeps_are_the_papers_figures(cli):
     for p in fig6.points():  # every array models the same rock, with dt under the critical step
         cfg = fig6.base.replace(**p.overrides)
         assert cfg.nx * cfg.cell == pytest.approx(96.0)
-        assert cfg.dt < hf.simulation.core_module().critical_dt(cfg.core_params())
+        assert cfg.dt < real_core.critical_dt(cfg.core_params())
     ratios = sorted({p.values["sigma_x"] / fig8.base.sigma_y for p in fig8.points()})
     assert ratios == pytest.approx([1.0, 2.0, 3.0]) and fig8.base.sigma_y == 34.5e6
     assert len(fig6.seeds) >= 5 and len(fig8.seeds) >= 5
