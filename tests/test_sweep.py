@@ -43,11 +43,14 @@ y = "n_broken"
 KILLED = {"nx": 10, "seed": 3}  # the point whose worker dies on the first sweep
 
 
-def _dying_runner(base, overrides, *args):
-    """run_point, except that the worker running the KILLED point dies (as if OOM-killed)."""
+def _dying_runner(base, overrides, run_name, point_dir, *args):
+    """run_point, except that the worker running the KILLED point dies (as if OOM-killed);
+    notes the worker's RAYON_NUM_THREADS beside the point."""
     if all(overrides.get(k) == v for k, v in KILLED.items()):
         os._exit(3)
-    return run_point(base, overrides, *args)
+    record = run_point(base, overrides, run_name, point_dir, *args)
+    (Path(point_dir) / "rayon.txt").write_text(os.environ.get("RAYON_NUM_THREADS", "unset"))
+    return record
 
 
 def _read_history(point_dir: Path) -> pd.DataFrame:
@@ -115,6 +118,10 @@ def test_local_cluster_equals_direct_runs_bitwise(first_sweep):
         assert math.isnan(row["efficiency"])  # a column run, not an injection
         checked += 1
     assert checked == 4
+    cores = os.cpu_count() or 1  # 2 worker processes x cores // 2 rayon threads
+    rayon = {(p / "rayon.txt").read_text() for p in (result.out_dir / "points").iterdir()
+             if (p / "rayon.txt").exists()}
+    assert rayon == {str(max(1, cores // 2))}
     assert (result.summary["n_broken"].fillna(0) > 0).any(), "no point broke: the test shows little"
 
 
@@ -197,15 +204,18 @@ def test_rerun_skips_finished_points_and_retries_failed_ones(first_sweep, dask_p
 
 
 def test_cli_sweep_by_scheduler_address(real_core, tmp_path, dask_pair):
+    # one good point, one value that fails validation, one run that diverges (dt far too big)
     (tmp_path / "s.toml").write_text('scenario = "quick"\nseeds = [4]\n[set]\nt_end = 0.05\n'
-                                     'vtk = false\n[grid]\ndt = [1e-4, -1.0]\n')
+                                     'vtk = false\n[grid.step]\ndt = [1e-4, -1.0, 5e-3]\n'
+                                     'force_dt = [false, false, true]\n')
     proc = run_cli_subprocess("sweep", tmp_path / "s.toml", "--out", tmp_path / "out",
                               "--scheduler", dask_pair, "--quiet", timeout=180)
     assert proc.returncode == 1, proc.stderr
     assert "Traceback" not in proc.stderr
     summary = pd.read_csv(tmp_path / "out" / "summary.csv")
-    assert summary["status"].tolist() == ["ok", "failed"]
+    assert summary["status"].tolist() == ["ok", "failed", "failed"]
     assert summary["error"].iloc[1].startswith("dt:")
+    assert summary["error"].iloc[2].startswith("SimulationError: simulation diverged")
     history = _read_history(tmp_path / "out" / "points" / summary["point_id"].iloc[0])
     assert history["t"].iloc[-1] == pytest.approx(0.05)
     assert "failed" in proc.stderr and summary["point_id"].iloc[1] in proc.stderr
