@@ -34,15 +34,16 @@ def test_defaults_match_the_rust_params():
     c = Config()
     for name, literal in found.items():
         value = getattr(c, name)
+        if name == "threshold_seed":  # None in Python: the rock's seed, whose default it is
+            assert value is None and literal == str(c.seed), name
+            continue
         if literal in ("true", "false"):
             assert value is (literal == "true"), name
         elif literal == "None":
             assert value is None, name
         elif literal == "f64::INFINITY":
             assert value is None and c.core_params()[name] == math.inf, name
-        elif literal.startswith("FluidModel::"):
-            assert value == literal.split("::")[1].lower(), name
-        elif literal.startswith("ContactLaw::"):
+        elif "::" in literal:  # an enum: the config spells the variant in snake case
             snake = re.sub(r"(?<!^)(?=[A-Z])", "_", literal.split("::")[1]).lower()
             assert value == snake, name
         else:
@@ -56,7 +57,7 @@ def test_every_field_has_a_description():
 
 def test_core_params_has_only_core_keys_and_inf_for_none():
     p = Config(hole=(10.0, 20.0)).core_params()
-    assert set(p) == set(CORE_KEYS) and not set(p) & set(PYTHON_ONLY_KEYS)
+    assert set(p) == set(CORE_KEYS) - {"threshold_seed"} and not set(p) & set(PYTHON_ONLY_KEYS)
     assert p["t_end"] == math.inf and p["target_volume"] == math.inf
     assert p["hole"] == (10.0, 20.0) and p["neighbor_skin"] is None
     assert Config(t_end=5.0).core_params()["t_end"] == 5.0

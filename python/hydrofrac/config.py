@@ -73,6 +73,8 @@ class Config(BaseModel):
         "(scale 1, modulus threshold_weibull_modulus); drawn from the seed")
     threshold_exponent: float = _f(-0.7, "Exponent r of the power-law threshold distribution (-)", gt=-1)
     threshold_weibull_modulus: float = _f(3.0, "Modulus m of the Weibull threshold distribution (-)", gt=0)
+    threshold_seed: Optional[int] = _f(None, "Seed of the per-beam threshold factors (-); None = the "
+                                       "rock's seed", ge=0, le=2**63 - 1)
     bond_rest_state: Literal["tessellation", "settled"] = _f(
         "tessellation", "When the beams become stress-free: tessellation (as built, the paper: beams "
         "carry the tectonic load too) or settled (cemented in the packing settled under the tectonic "
@@ -154,6 +156,8 @@ class Config(BaseModel):
         for key in ("t_end", "target_volume"):
             if out[key] is None:
                 out[key] = math.inf
+        if out["threshold_seed"] is None:
+            del out["threshold_seed"]  # the core then uses the rock's seed
         if out["hole"] is not None:
             out["hole"] = tuple(float(v) for v in out["hole"])
         return out
@@ -188,7 +192,7 @@ TABLES: dict[str, tuple[str, ...]] = {
     "rock": ("nx", "ny", "cell", "seed", "jitter", "thickness", "density", "young_modulus",
              "shear_modulus", "granular_modulus", "contact_law", "damping", "threshold_tensile",
              "threshold_shear", "threshold_angle", "threshold_distribution", "threshold_exponent",
-             "threshold_weibull_modulus", "bond_rest_state"),
+             "threshold_weibull_modulus", "threshold_seed", "bond_rest_state"),
     "stress": ("sigma_x", "sigma_y", "border_width", "stress_ramp_time", "settle_tolerance",
                "settle_max_time"),
     "fluid": ("fluid_model", "p0", "injection_rate", "column_section", "fluid_density", "gravity",

@@ -260,6 +260,7 @@ impl PySimulation {
         d.set_item("strain_shear", PyArray1::from_slice(py, &b.strain_shear))?;
         d.set_item("angle", PyArray1::from_slice(py, &b.end_rotation))?;
         d.set_item("energy", PyArray1::from_slice(py, &b.energy))?;
+        d.set_item("threshold_factor", PyArray1::from_slice(py, &b.threshold_factor))?;
         let mut segs = Vec::with_capacity(b.len());
         for k in 0..b.len() {
             let i = b.body_i[k];
