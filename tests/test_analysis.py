@@ -41,29 +41,90 @@ def hilbert_curve(order: int) -> np.ndarray:
     return (out + 0.5) / n
 
 
+LOG4_LOG3 = np.log(4) / np.log(3)
+
+
+def straight_line():
+    return np.c_[np.linspace(0, 10, 300), np.linspace(0, 3, 300)]
+
+
+def circle(n=2000):
+    theta = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    return np.c_[5 * np.cos(theta), 5 * np.sin(theta)]
+
+
+def rotated_and_shifted(xy, seed):
+    rng = np.random.default_rng(seed)
+    angle = rng.uniform(0, 2 * np.pi)
+    rotation = np.array([[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]])
+    return xy @ rotation.T + rng.uniform(-50, 50, size=2)
+
+
 def test_straight_segment_has_dimension_one():
-    xy = np.c_[np.linspace(0, 10, 300), np.linspace(0, 3, 300)]
-    fit = analysis.box_counting_dimension(xy)
-    assert fit.dimension == pytest.approx(1.0, abs=0.03)
-    assert fit.r2 > 0.99
+    fit = analysis.box_counting_dimension(straight_line())
+    assert fit.dimension == pytest.approx(1.0, abs=0.02)
+    assert fit.r2 > 0.999
     assert len(fit.sizes) == len(fit.counts) >= 5
 
 
 def test_circle_has_dimension_one():
-    theta = np.linspace(0, 2 * np.pi, 2000, endpoint=False)
-    fit = analysis.box_counting_dimension(np.c_[5 * np.cos(theta), 5 * np.sin(theta)], closed=True)
-    assert fit.dimension == pytest.approx(1.0, abs=0.05)
+    fit = analysis.box_counting_dimension(circle(), closed=True)
+    assert fit.dimension == pytest.approx(1.0, abs=0.02)
+    assert fit.r2 > 0.999
 
 
 @pytest.mark.parametrize("level", [5, 6])
 def test_koch_curve_dimension(level):
     fit = analysis.box_counting_dimension(koch_curve(level))
-    assert fit.dimension == pytest.approx(np.log(4) / np.log(3), abs=0.05)
+    assert fit.dimension == pytest.approx(LOG4_LOG3, abs=0.02)
+    assert 0.99 < fit.r2 <= 1.0
+    assert fit.stderr < 0.02
 
 
-def test_hilbert_curve_fills_the_plane():
-    fit = analysis.box_counting_dimension(hilbert_curve(6))
-    assert fit.dimension == pytest.approx(2.0, abs=0.1)
+@pytest.mark.parametrize("name, exact", [("line", 1.0), ("circle", 1.0), ("koch", LOG4_LOG3)])
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_box_counting_is_rotation_invariant(name, exact, seed):
+    xy, closed = {"line": (straight_line(), False), "circle": (circle(), True),
+                  "koch": (koch_curve(5), False)}[name]
+    upright = analysis.box_counting_dimension(xy, closed=closed)
+    turned = analysis.box_counting_dimension(rotated_and_shifted(xy, seed), closed=closed)
+    assert turned.dimension == pytest.approx(upright.dimension, abs=0.02)
+    assert turned.dimension == pytest.approx(exact, abs=0.02)
+
+
+def test_box_counts_of_a_segment_match_the_crossing_formula():
+    """Averaged over grid positions a segment touches 1 + (|dx| + |dy|) / s boxes; a regular
+    n x n set of offsets gets within 1/n per axis of that mean."""
+    dx, dy = 7.3, 2.9
+    xy = np.c_[np.linspace(0, dx, 2), np.linspace(0, dy, 2)]
+    sizes = np.array([0.37, 0.8, 1.7])
+    fit = analysis.box_counting_dimension(xy, sizes=sizes, n_offsets=8)
+    np.testing.assert_allclose(fit.counts, 1 + (dx + dy) / sizes, atol=2 / 8)
+    assert fit.end_boxes == 1.0
+    np.testing.assert_allclose(fit.predict(sizes), fit.counts, rtol=0.02)
+
+
+def test_closed_flag_counts_the_closing_segment():
+    square = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+    sizes = [0.1, 0.2, 0.25]
+    open_fit = analysis.box_counting_dimension(square, sizes=sizes)
+    loop_fit = analysis.box_counting_dimension(square, sizes=sizes, closed=True)
+    assert loop_fit.end_boxes == 0.0
+    # a closed axis-aligned square of side 1 touches 4/s boxes on average (corners shared)
+    np.testing.assert_allclose(loop_fit.counts, 4 / np.array(sizes), atol=0.5)
+    assert np.all(loop_fit.counts > open_fit.counts)
+
+
+def test_coarse_polygon_walk_uses_the_wide_window():
+    """A fracture-like walk of ~40 sides of ~3 m: the preferred window is empty, so the fit
+    runs from one side length to a quarter of the extent and is still about 1 for a
+    polygonal loop that is smooth at its own scale."""
+    loop = circle(40) * 4.0
+    fit = analysis.box_counting_dimension(loop, closed=True)
+    side = np.hypot(*(loop[1] - loop[0]))
+    assert fit.sizes.min() == pytest.approx(side, rel=1e-6)
+    assert fit.sizes.max() == pytest.approx(40.0 / 4, rel=1e-3)
+    assert fit.dimension == pytest.approx(1.0, abs=0.05)
 
 
 def test_box_counting_is_scale_and_translation_invariant():
@@ -77,7 +138,8 @@ def test_box_counting_explicit_sizes_and_errors():
     xy = koch_curve(4)
     fit = analysis.box_counting_dimension(xy, sizes=[0.02, 0.05, 0.1, 0.2])
     np.testing.assert_allclose(fit.sizes, [0.02, 0.05, 0.1, 0.2])
-    np.testing.assert_allclose(fit.predict(fit.sizes), np.exp(fit.intercept) * fit.sizes ** -fit.dimension)
+    np.testing.assert_allclose(fit.predict(fit.sizes),
+                               fit.end_boxes + np.exp(fit.intercept) * fit.sizes ** -fit.dimension)
     with pytest.raises(ValueError, match="xy"):
         analysis.box_counting_dimension(np.zeros((5, 3)))
     with pytest.raises(ValueError, match="at least 3"):

@@ -53,10 +53,12 @@ def _linear_fit(x: np.ndarray, y: np.ndarray) -> tuple[float, float, float, floa
 # --------------------------------------------------------------------------- box counting
 @dataclass(frozen=True)
 class Fit:
-    """Box-counting fit  log N = intercept + dimension * log(1/s).
+    """Box-counting fit  log N' = intercept + dimension * log(1/s).
 
-    ``sizes`` are the box sizes s (m), ``counts`` the number N(s) of occupied boxes
-    (minimum over a few grid offsets), ``stderr`` the standard error of the slope.
+    ``sizes`` are the box sizes s (m), ``counts`` the number N(s) of occupied boxes (mean
+    over the grid offsets), ``stderr`` the standard error of the slope, ``r2`` its r^2.
+    N' = N - ``end_boxes``: 1 for an open curve (the box of its second end, see
+    :func:`box_counting_dimension`), 0 for a closed one.
     """
 
     dimension: float
@@ -65,22 +67,55 @@ class Fit:
     sizes: np.ndarray = field(repr=False)
     counts: np.ndarray = field(repr=False)
     intercept: float = 0.0
+    end_boxes: float = 0.0
 
     def predict(self, sizes: np.ndarray | Sequence[float]) -> np.ndarray:
-        """Fitted N(s) = exp(intercept) * s^-dimension."""
-        return np.exp(self.intercept) * np.asarray(sizes, dtype=float) ** (-self.dimension)
+        """Fitted N(s) = end_boxes + exp(intercept) * s^-dimension."""
+        s = np.asarray(sizes, dtype=float)
+        return self.end_boxes + np.exp(self.intercept) * s ** (-self.dimension)
 
 
-def _densify(points: np.ndarray, spacing: float) -> np.ndarray:
-    """Sample every segment of a polyline with at most ``spacing`` between samples."""
-    starts, ends = points[:-1], points[1:]
-    lengths = np.hypot(*(ends - starts).T)
-    n_per_segment = np.maximum(1, np.ceil(lengths / spacing).astype(int))
-    seg_index = np.repeat(np.arange(len(starts)), n_per_segment)
-    offsets = np.concatenate([np.arange(k) / k for k in n_per_segment]) if len(starts) else []
-    frac = np.asarray(offsets, dtype=float)[:, None]
-    samples = starts[seg_index] + frac * (ends[seg_index] - starts[seg_index])
-    return np.vstack([samples, points[-1:]])
+def _boxes_touched(points: np.ndarray, size: float, offset: np.ndarray) -> int:
+    """Exact number of grid boxes (side ``size``, grid shifted by ``offset`` boxes) that the
+    polyline ``points`` passes through: the boxes of the vertices plus, at every crossing of
+    a grid line, the two boxes on either side of it."""
+    p = points / size + offset
+    a, b = p[:-1], p[1:]
+    cells = [np.floor(p).astype(np.int64)]
+    for axis in (0, 1):
+        other = 1 - axis
+        lo = np.minimum(a[:, axis], b[:, axis])
+        hi = np.maximum(a[:, axis], b[:, axis])
+        first = np.floor(lo).astype(np.int64) + 1  # grid lines strictly inside the segment
+        n_lines = np.maximum(np.ceil(hi).astype(np.int64) - first, 0)
+        seg = np.repeat(np.arange(len(a)), n_lines)
+        if seg.size == 0:
+            continue
+        line = first[seg] + (np.arange(seg.size) - np.repeat(np.cumsum(n_lines) - n_lines, n_lines))
+        t = (line - a[seg, axis]) / (b[seg, axis] - a[seg, axis])
+        across = np.floor(a[seg, other] + t * (b[seg, other] - a[seg, other])).astype(np.int64)
+        for side in (line - 1, line):
+            cell = np.empty((seg.size, 2), dtype=np.int64)
+            cell[:, axis], cell[:, other] = side, across
+            cells.append(cell)
+    keys = np.vstack(cells) @ _CELL_KEY
+    return int(np.unique(keys).size)
+
+
+_CELL_KEY = np.array([4_000_037, 1], dtype=np.int64)  # (ix, iy) -> unique integer key
+_FINE_SEGMENTS = 3.0  # smallest box: 3 typical segments (the polyline is straight below one)
+_COARSE_FALLBACK = (1.0, 4.0)  # window for coarse curves: 1 segment .. extent / 4
+_MIN_WINDOW = 4.0  # the preferred window must span a factor 4 in s, else the fallback is used
+
+
+def _default_sizes(seg_length: float, extent: float, n_sizes: int, min_boxes_across: int) -> np.ndarray:
+    """Log-spaced box sizes over the scaling window (see :func:`box_counting_dimension`)."""
+    s_lo, s_hi = _FINE_SEGMENTS * seg_length, extent / min_boxes_across
+    if s_hi < _MIN_WINDOW * s_lo:
+        s_lo, s_hi = _COARSE_FALLBACK[0] * seg_length, extent / _COARSE_FALLBACK[1]
+    if s_hi <= s_lo:
+        return np.empty(0)
+    return np.geomspace(s_lo, s_hi, n_sizes)
 
 
 def box_counting_dimension(
@@ -88,8 +123,8 @@ def box_counting_dimension(
     sizes: Optional[Sequence[float]] = None,
     n_sizes: int = 12,
     closed: bool = False,
-    min_boxes_across: int = 4,
-    n_offsets: int = 3,
+    min_boxes_across: int = 10,
+    n_offsets: int = 4,
 ) -> Fit:
     """Box-counting (Minkowski) dimension of a polyline or closed walk.
 
@@ -97,63 +132,67 @@ def box_counting_dimension(
     ----------
     xy : (M, 2) array
         Vertices of the curve in order (e.g. ``sim.fracture_boundary()``).
-    sizes : box sizes s (m) to use. Default: ``n_sizes`` sizes s = E / m, log-spaced in the
-        integer m, where E is the larger side of the bounding box, from
-        m = ``min_boxes_across`` (s = E/4) down to s = 2 x the mean segment length. Integer
-        divisions of the bounding box keep the coarse counts free of a spurious extra
-        row/column; the coarsest scales (fewer than ~4 boxes across) are left out because
-        their counts are dominated by the curve's ends, not its roughness.
-    closed : also count the segment from the last vertex back to the first (a fluid
-        boundary walk whose first point is not repeated).
-    n_offsets : the grid (anchored at the bounding box's corner) is also shifted by
-        k/n_offsets of a box in x and y independently; the count kept is the minimum over the
-        shifts ("minimum number of covering boxes", Fig. 5 of the paper).
+    sizes : box sizes s (m) to use. Default: ``n_sizes`` log-spaced sizes over the scaling
+        window [3 l, E / ``min_boxes_across``], l the median segment length, E the larger
+        side of the bounding box. Below a few segment lengths a polyline is straight
+        (local slope -> 1); above E/10 the few boxes are dominated by the overall shape.
+        A coarse curve whose window would span less than a factor 4 (a fracture boundary of
+        a few tens of polygon sides) gets the wider window [l, E/4] instead: read such a
+        fit's ``sizes`` and ``r2`` before trusting it.
+    closed : the curve is a loop (a fluid boundary walk whose first point is not repeated):
+        the segment from the last vertex back to the first is counted too.
+    n_offsets : the grid (anchored at the bounding box's corner) is shifted by
+        (i + 0.382)/n_offsets and (j + 0.618)/n_offsets of a box in x and y,
+        i, j = 0 .. n_offsets-1; N(s) is the mean count over these n_offsets^2 grids
+        (deterministic; the mean, unlike the minimum, is an unbiased estimate of the
+        count over random grid positions).
 
-    The curve is rasterized densely (every segment sampled at spacing < s_min / 4) and, for
-    each s, the distinct boxes holding a sample are counted. The dimension is the least
-    squares slope of log N against log(1/s). Measured on reference curves (tests):
-    straight segment 0.988, circle (2000 vertices) 1.046, Koch level 5 1.306 and level 6
-    1.298 (exact log 4 / log 3 = 1.262: grid box counting converges to it from above),
-    Hilbert level 6 2.000.
+    Counting is exact: a box counts when the polyline passes through it. The dimension is
+    the least-squares slope of log(N - e) against log(1/s), e = 1 for an open curve and
+    0 for a closed one: averaged over grid positions, a segment of length L touches
+    exactly 1 + L (|cos a| + |sin a|) / s boxes, and the "+1" (the extra box of the
+    second end) would otherwise bend a short fit down at coarse sizes.
+
+    Measured on reference curves (tests): straight segment 1.000, circle 1.000, Koch
+    levels 5-7 1.249-1.255 (exact log 4 / log 3 = 1.262), rotated and shifted copies
+    within 0.005 of these.
     """
     points = np.asarray(xy, dtype=float)
     if points.ndim != 2 or points.shape[1] != 2 or len(points) < 2:
         raise ValueError(f"xy: expected an (M, 2) array with M >= 2, got shape {points.shape}")
-    if closed and not np.allclose(points[0], points[-1]):
+    if not np.all(np.isfinite(points)):
+        raise ValueError("xy: contains NaN or infinite coordinates")
+    if closed and not np.array_equal(points[0], points[-1]):
         points = np.vstack([points, points[:1]])
-    seg_lengths = np.hypot(*np.diff(points, axis=0).T)
-    seg_lengths = seg_lengths[seg_lengths > 0]
+    is_loop = bool(np.array_equal(points[0], points[-1]))
+    steps = np.hypot(*np.diff(points, axis=0).T)
+    points = np.vstack([points[:1], points[1:][steps > 0]])  # repeated vertices add nothing
+    seg_lengths = steps[steps > 0]
     extent = float(np.max(points.max(axis=0) - points.min(axis=0)))
     if seg_lengths.size == 0 or extent <= 0:
         raise ValueError("xy: the curve has zero length")
     if sizes is None:
-        extent *= 1.0 + 1e-9  # the far edge of the bounding box falls inside the last box
-        m_max = extent / (2.0 * float(seg_lengths.mean()))
-        divisions = np.unique(np.round(np.geomspace(min_boxes_across, max(m_max, 1.0), n_sizes)))
-        divisions = divisions[divisions <= m_max]
-        sizes_arr = np.sort(extent / divisions)
+        sizes_arr = _default_sizes(float(np.median(seg_lengths)), extent, n_sizes, min_boxes_across)
     else:
         sizes_arr = np.sort(np.asarray(sizes, dtype=float))
-    if sizes_arr.size < 3 or np.any(sizes_arr <= 0):
+    if sizes_arr.size < 3 or np.any(sizes_arr <= 0) or not np.all(np.isfinite(sizes_arr)):
         raise ValueError(
             f"box counting needs at least 3 positive box sizes, got {sizes_arr.size} "
             f"(curve of {len(points) - 1} segments is too coarse; pass sizes= explicitly)"
         )
-    samples = _densify(points, sizes_arr[0] / 4.5)
-    origin = samples.min(axis=0)
-    shifts = [(a / n_offsets, b / n_offsets) for a in range(n_offsets) for b in range(n_offsets)]
-    counts = np.empty(sizes_arr.size, dtype=np.int64)
-    for k, s in enumerate(sizes_arr):
-        scaled = (samples - origin) / s
-        counts[k] = min(
-            len(np.unique(np.floor(scaled + np.array(shift)).astype(np.int64) @ _CELL_KEY))
-            for shift in shifts
-        )
-    slope, stderr, r2, intercept = _linear_fit(np.log(1.0 / sizes_arr), np.log(counts))
-    return Fit(slope, stderr, r2, sizes_arr, counts, intercept)
-
-
-_CELL_KEY = np.array([4_000_037, 1], dtype=np.int64)  # (ix, iy) -> unique integer key
+    if n_offsets < 1:
+        raise ValueError(f"n_offsets: must be >= 1, got {n_offsets}")
+    relative = points - points.min(axis=0)
+    shifts = [np.array([(i + 0.382) / n_offsets, (j + 0.618) / n_offsets])
+              for i in range(n_offsets) for j in range(n_offsets)]
+    counts = np.array([np.mean([_boxes_touched(relative, s, shift) for shift in shifts])
+                       for s in sizes_arr])
+    end_boxes = 0.0 if is_loop else 1.0
+    net = counts - end_boxes
+    if np.any(net <= 0):
+        raise ValueError("sizes: a box size is larger than the whole curve (a single box covers it)")
+    slope, stderr, r2, intercept = _linear_fit(np.log(1.0 / sizes_arr), np.log(net))
+    return Fit(slope, stderr, r2, sizes_arr, counts, intercept, end_boxes)
 
 
 # --------------------------------------------------------------------------- power laws

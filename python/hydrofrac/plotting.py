@@ -319,7 +319,7 @@ def box_counting_plot(fit) -> Figure:
     sizes, counts = np.asarray(fit.sizes), np.asarray(fit.counts)
     ax.loglog(sizes, counts, "o", color="C0", label="box counts")
     line = np.geomspace(sizes.min(), sizes.max(), 50)
-    ax.loglog(line, np.exp(fit.intercept) * line ** (-fit.dimension), color="k", lw=1.2,
+    ax.loglog(line, fit.predict(line), color="k", lw=1.2,
               label=f"d = {fit.dimension:.3f} $\\pm$ {fit.stderr:.3f}, r$^2$ = {fit.r2:.4f}")
     _plain_log_ticks(ax)
     ax.set_xlabel("box size s (m)")
