@@ -234,6 +234,15 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     return EXIT_FAILURE if len(failed) else EXIT_OK
 
 
+def cmd_reproduce(args: argparse.Namespace) -> int:
+    from .reproduce import reproduce
+
+    only = args.only.split(",") if args.only else None
+    report = reproduce(args.out, quick=args.quick, only=only, cells=args.cells, t_end=args.t_end,
+                       doc=args.doc, log=lambda line: print(line, flush=True))
+    return EXIT_FAILURE if report.failed else EXIT_OK
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argparse parser of ``hydrofrac``."""
     p = _Parser(prog="hydrofrac", description="2D DEM simulator of hydraulic fracturing")
@@ -263,6 +272,9 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--scheduler", metavar="ADDRESS", help="submit to this Dask scheduler instead")
     sw.add_argument("--quiet", action="store_true", help="no progress bar")
     sw.set_defaults(func=cmd_sweep)
+    from .reproduce import add_arguments as reproduce_arguments
+    reproduce_arguments(sub.add_parser("reproduce", help="run the paper's figures and regenerate the "
+                                       "table of docs/REPRODUCTION.md")).set_defaults(func=cmd_reproduce)
     return p
 
 

@@ -1,0 +1,198 @@
+"""The metrics of ``hydrofrac reproduce``: each turns the runs of a table row into its cell.
+
+A metric takes the list of Results of the row's scenarios (in the order of
+``reproduction_notes.toml``), or for the Fig. 6 ensemble a dict {(N, seed): Result or a
+failed-run marker}, and returns one line of text; expected conditions (no beam broke, a
+boundary too coarse to fit) are part of the text, not errors.
+"""
+from __future__ import annotations
+
+from typing import Any, Callable
+
+__all__ = ["METRICS", "fracture_dimension"]
+
+
+def _one_line(text: Any) -> str:
+    return " ".join(str(text).split())
+
+
+def _mpa(p: float) -> str:
+    """A pressure for the table: 0.1 MPa resolution, small ones in kPa."""
+    return f"{p / 1e6:.1f} MPa" if abs(p) >= 0.1e6 else f"{p / 1e3:.3g} kPa"
+
+
+def _extent_ratio(res: Any) -> float:
+    """x extent over y extent of the fluid region at the end (last snapshot's boundary)."""
+    import numpy as np
+
+    boundary = np.asarray(res.snapshots[-1].boundary).reshape(-1, 2)
+    return float(np.ptp(boundary[:, 0]) / max(np.ptp(boundary[:, 1]), 1e-300))
+
+
+def _n_broken(res: Any) -> int:
+    return int(res.info.get("n_broken", len(res.events)))
+
+
+def _t_last(res: Any) -> float:
+    return float(res.history["t"].iloc[-1])
+
+
+def _no_break(res: Any) -> str:
+    p = res.history["p"].to_numpy(dtype=float)
+    return f"no beam broke by t = {_t_last(res):.4g} s (p {_mpa(p.min())} .. {_mpa(p.max())})"
+
+
+def metric_shape(results: list) -> str:
+    res = results[0]
+    if _n_broken(res) == 0:
+        return _no_break(res)
+    return (f"x/y extent {_extent_ratio(res):.2f}; {_n_broken(res)} broken beams; stopped at "
+            f"{_t_last(res):.4g} s ({res.stop_reason or 'end of run'})")
+
+
+def fracture_dimension(res: Any) -> Any:
+    """The box-counting Fit of the final fluid boundary, or the reason there is none (str)."""
+    import numpy as np
+
+    from .analysis import box_counting_dimension
+
+    if _n_broken(res) == 0:
+        return "no fracture (no beam broke)"
+    boundary = np.asarray(res.snapshots[-1].boundary).reshape(-1, 2)
+    try:
+        return box_counting_dimension(boundary, closed=True)
+    except ValueError as err:
+        return f"no fit: {_one_line(err)}"
+
+
+def metric_fractal_dimension(results: list) -> str:
+    fit = fracture_dimension(results[0])
+    if isinstance(fit, str):
+        return fit
+    return (f"d = {fit.dimension:.3f} ± {fit.stderr:.3f}, r² = {fit.r2:.4f}, "
+            f"s = {fit.sizes.min():.3g}-{fit.sizes.max():.3g} m")
+
+
+def metric_fractal_ensemble(runs: dict) -> str:
+    import numpy as np
+
+    by_size: dict[int, list[float]] = {}
+    failed = 0
+    for (n, _seed), res in sorted(runs.items()):
+        if not hasattr(res, "history"):  # a failed run
+            failed += 1
+            continue
+        fit = fracture_dimension(res)
+        by_size.setdefault(n, [])
+        if not isinstance(fit, str):
+            by_size[n].append(fit.dimension)
+    parts, means, spreads = [], [], []
+    for n, dims in by_size.items():
+        if dims:
+            means.append(float(np.mean(dims)))
+            spreads.append(float(np.std(dims)))
+            spread = f" ± {spreads[-1]:.3f}" if len(dims) > 1 else ""
+            parts.append(f"N = {n}: {means[-1]:.3f}{spread} ({len(dims)} runs)")
+        else:
+            parts.append(f"N = {n}: no fracture")
+    tail = f"; {failed} run(s) failed" if failed else ""
+    if not means:
+        return f"no fracture in any of {len(runs) - failed} runs" + tail
+    trend = ""
+    if len(means) > 1:  # a rise counts only if it is larger than the seed-to-seed spread
+        rising = all(np.diff(means) > 0) and means[-1] - means[0] > max(spreads)
+        trend = "; rising with N" if rising else "; no clear trend with N"
+    return "; ".join(parts) + f" (range {min(means):.3f}-{max(means):.3f}{trend})" + tail
+
+
+def metric_equilibrium(results: list) -> str:
+    from .analysis import equilibrium_pressure, stages
+
+    res = results[0]
+    st = stages(res)
+    return (f"{_mpa(equilibrium_pressure(res))}, within 5 % of it from t = {st.t_stable:.4g} s; "
+            f"stopped at {_t_last(res):.4g} s ({res.stop_reason or 'end of run'}); "
+            f"{_n_broken(res)} broken beams")
+
+
+def metric_orientation(results: list) -> str:
+    parts = []
+    for res in results:
+        cfg = res.config
+        ratio = f"{cfg.sigma_x / cfg.sigma_y:g}" if cfg.sigma_y > 0 else "-"
+        if _n_broken(res) == 0:
+            parts.append(f"σx/σy = {ratio}: no beam broke")
+        else:
+            parts.append(f"σx/σy = {ratio}: x/y {_extent_ratio(res):.2f} ({_n_broken(res)} broken)")
+    return "; ".join(parts)
+
+
+def metric_equilibrium_area(results: list) -> str:
+    from .analysis import equilibrium_pressure
+
+    res = results[0]
+    last = res.history.iloc[-1]
+    area = float(last["area"])
+    return (f"{_mpa(equilibrium_pressure(res))}, A = {area:.3g} m², h A = "
+            f"{res.config.thickness * area:.3g} m³ (V = h (A - A0) = {float(last['V']):.3g} m³); "
+            f"{_n_broken(res)} broken beams")
+
+
+def metric_pore_pressure(results: list) -> str:
+    import numpy as np
+
+    res = results[0]
+    fields = [s.pore_pressure for s in res.snapshots if s.pore_pressure is not None]
+    if not fields:
+        return "no pore-pressure field (leak-off off)"
+    pore = np.asarray(fields[-1], dtype=float)
+    return (f"{_mpa(np.nanmin(pore))} .. {_mpa(np.nanmax(pore))} at t = {res.snapshots[-1].t:.4g} s "
+            f"(fluid p {_mpa(float(res.history['p'].iloc[-1]))})")
+
+
+def metric_stages(results: list) -> str:
+    from .analysis import stages
+
+    res = results[0]
+    st = stages(res)
+    if st.t_break is None:
+        return _no_break(res)
+    return (f"breakdown {st.t_break:.4g} s (peak {_mpa(st.p_peak)} at {st.t_peak:.4g} s), "
+            f"pressure stable from {st.t_stable:.4g} s, stage 3 to {st.t_end:.4g} s")
+
+
+def metric_volume_power_law(results: list) -> str:
+    from .analysis import power_law_fit, stages
+
+    res = results[0]
+    st = stages(res)
+    if st.t_break is None:
+        return "no stage 3: " + _no_break(res)
+    history = res.history
+    late = history[history["t"] >= st.t_stable]
+    try:
+        fit = power_law_fit(late["t"], late["V"], t0=st.t_stable)
+    except ValueError as err:
+        return f"no fit from t0 = {st.t_stable:.4g} s: {_one_line(err)}"
+    return (f"n = {fit.exponent:.3f} ± {fit.stderr:.3f}, r² = {fit.r2:.4f} "
+            f"(t0 = {st.t_stable:.4g} s, {fit.n_points} points)")
+
+
+def metric_efficiency(results: list) -> str:
+    from .analysis import efficiency
+
+    res = results[0]
+    try:
+        eta = efficiency(res)
+    except ValueError as err:
+        return f"no efficiency: {_one_line(err)}"
+    return f"{100 * eta:.1f} % at t = {_t_last(res):.4g} s"
+
+
+METRICS: dict[str, Callable[[Any], str]] = {
+    "shape": metric_shape, "fractal_dimension": metric_fractal_dimension,
+    "fractal_ensemble": metric_fractal_ensemble, "equilibrium": metric_equilibrium,
+    "orientation": metric_orientation, "equilibrium_area": metric_equilibrium_area,
+    "pore_pressure": metric_pore_pressure, "stages": metric_stages,
+    "volume_power_law": metric_volume_power_law, "efficiency": metric_efficiency,
+}

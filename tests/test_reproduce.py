@@ -1,0 +1,118 @@
+"""``hydrofrac reproduce``: run directories, figures, the generated table and its markers."""
+from __future__ import annotations
+
+import re
+
+import pytest
+
+import hydrofrac as hf
+from hydrofrac import reproduce as rp
+
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+HEAD = "# Results\n\nHand-written intro, kept.\r\nSecond line with trailing spaces   \n\n"
+TAIL = "\n\n## Commands\n\nHand-written tail | with a pipe, kept.\n"
+OLD_BLOCK = "\nold generated table that must go\n"
+
+
+def table_rows(text: str) -> dict[str, list[str]]:
+    """{row id: cells} of the generated table."""
+    rows = {}
+    for line in text.splitlines():
+        m = re.match(r"^\| [^|]*\(`([\w-]+)`\) \|", line)
+        if m:
+            rows[m.group(1)] = [c.strip() for c in re.split(r"(?<!\\)\|", line)[1:-1]]
+    return rows
+
+
+def assert_png(path):
+    assert path.is_file(), path
+    data = path.read_bytes()
+    assert len(data) > 1000 and data.startswith(PNG_MAGIC), path
+
+
+def test_cli_quick_subset_writes_runs_figures_and_keeps_the_rest_of_the_doc(real_core, cli, tmp_path):
+    doc = tmp_path / "REPRODUCTION.md"
+    doc.write_bytes((HEAD + rp.BEGIN + OLD_BLOCK + rp.END + TAIL).encode())
+    out = tmp_path / "out"
+    code, stdout, stderr = cli("reproduce", "--quick", "--only", "fig4,fig7", "--cells", "6",
+                               "--t-end", "0.2", "--out", out, "--doc", doc)
+    assert code == 0, stderr
+    for name in ("fig4", "fig7"):
+        assert (out / name / "history.csv").is_file() and (out / name / "config.toml").is_file()
+        assert hf.load_result(out / name).config.nx == 6
+        for figure in ("histories.png", "fracture_map.png"):
+            assert_png(out / name / figure)
+        assert f"] {name}: done" in stdout  # a progress line per scenario
+    text = doc.read_bytes().decode()
+    assert text.startswith(HEAD + rp.BEGIN) and text.endswith(rp.END + TAIL)
+    assert "old generated table" not in text
+    rows = table_rows(text)
+    assert sorted(rows) == ["fig4", "fig7"]
+    assert rows["fig7"][1] == "13 MPa after about 20 min"
+    assert "47" in rows["fig4"][1]
+    assert all(len(cells) == 6 for cells in rows.values())
+    assert rows["fig7"][2].endswith("0 broken beams") or "broken beams" in rows["fig7"][2]
+
+
+def fracturing(name: str):
+    """A loader: 'fig4' made to fracture (low thresholds, 12x12), 'fig7' misconfigured,
+    every '-cal' scenario missing."""
+    if name.endswith("-cal"):
+        return None
+    if name == "fig7":
+        raise hf.ConfigError("threshold_tensile: must be > 0 (test)", "threshold_tensile")
+    return hf.scenario(name).replace(nx=12, ny=12, threshold_tensile=1.5e-3,
+                                     threshold_shear=1.5e-3, threshold_angle=1.5e-3, t_end=0.05)
+
+
+def test_fractured_rows_missing_and_failed_scenarios(real_core, tmp_path):
+    lines = []
+    report = rp.reproduce(tmp_path / "out", quick=True, only=["fig5", "fig6", "fig7"], cells=8,
+                          doc=tmp_path / "R.md", loader=fracturing, log=lines.append)
+    rows = table_rows((tmp_path / "R.md").read_text())
+    assert sorted(rows) == ["fig5", "fig6", "fig7"]
+    faithful = rows["fig5"][2]
+    d = float(re.search(r"d = ([\d.]+)", faithful).group(1))
+    assert 1.0 <= d <= 2.0 and "r² = " in faithful
+    assert rows["fig5"][3] == "not bundled (fig4-cal)"
+    assert rows["fig6"][3] == "not bundled (fig4-cal)"
+    assert re.search(r"N = 6: [\d.]+ ± [\d.]+ \(2 runs\)", rows["fig6"][2]), rows["fig6"][2]
+    assert_png(tmp_path / "out" / "fig6" / "dimension_vs_size.png")
+    assert rows["fig7"][2].startswith("failed: fig7: threshold_tensile")
+    assert report.failed == ["fig7"] and report.doc == tmp_path / "R.md"
+    assert any("fig7: failed" in line for line in lines)
+
+
+def test_doc_without_markers_gets_the_block_appended(tmp_path):
+    doc = tmp_path / "R.md"
+    doc.write_text("hand-written only\n")
+    rows = rp.load_rows()
+    cells = {"fig9": ("a | b", "c")}
+    rp.update_doc(doc, lambda old: rp.render_table(rows, cells, "header", old))
+    text = doc.read_text()
+    assert text.startswith("hand-written only\n\n" + rp.BEGIN + "\nheader\n")
+    assert text.endswith(rp.END + "\n")
+    assert table_rows(text)["fig9"][2] == "a \\| b"
+    # a later partial run keeps the rows it did not regenerate
+    rp.update_doc(doc, lambda old: rp.render_table(rows, {"fig4": ("x", "y")}, "again", old))
+    assert sorted(table_rows(doc.read_text())) == ["fig4", "fig9"]
+
+
+def test_every_notes_row_names_a_known_metric_and_the_paper_value():
+    rows = {r.id: r for r in rp.load_rows()}
+    assert [r.split("-")[0] for r in rows] == ["fig4", "fig5", "fig6", "fig7", "fig8", "fig9",
+                                               "fig10", "fig11", "fig12", "fig12"]
+    assert "1.223(40)" in rows["fig5"].paper and "1.052" in rows["fig6"].paper
+    assert "44.5 MPa" in rows["fig9"].paper and "0.587(6)" in rows["fig12-n"].paper
+    assert rows["fig8"].calibrated == ("fig8a-cal", "fig8b-cal", "fig8c-cal")
+    assert [r.id for r in rp.select_rows(list(rows.values()), ["fig12"])] == ["fig12-n", "fig12-eta"]
+
+
+@pytest.mark.parametrize("args, needle", [(["--only", "fig99"], "--only: unknown row fig99"),
+                                          (["--cells", "2"], "--cells"),
+                                          (["--t-end", "-1"], "--t-end")])
+def test_bad_options_are_one_line_usage_errors(cli, tmp_path, args, needle):
+    code, _, stderr = cli("reproduce", "--quick", "--out", tmp_path / "o", "--doc", tmp_path / "R.md", *args)
+    assert code == 2
+    assert needle in stderr and len(stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "R.md").exists() and not (tmp_path / "o").exists()
