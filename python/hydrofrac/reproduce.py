@@ -106,7 +106,7 @@ def scale_for(quick: bool, cells: Optional[int] = None, t_end: Optional[float] =
     if quick:
         base = Scale("quick", 10, 2.0, (8, 10, 12), (1, 2, 3))
     else:
-        base = Scale("full", None, None, (10, 15, 20, 25), (1, 2, 3, 4, 5))
+        base = Scale("full", None, None, (10, 15, 20, 25), (1, 2, 3))
     if cells is not None:
         base = Scale(base.label, cells, base.t_end, (max(3, cells - 2), cells), (1, 2))
     if t_end is not None:
@@ -210,7 +210,9 @@ class Runner:
                 runs = {}
                 for n in self.scale.ensemble_sizes:
                     for seed in self.scale.ensemble_seeds:
-                        member = cfg.replace(nx=n, ny=n, seed=seed, vtk=False,
+                        # a member stops once its fracture is final (pressure and breaks
+                        # steady), not at the scenario's t_end: the rock is static within ~1 s
+                        member = cfg.replace(nx=n, ny=n, seed=seed, vtk=False, stop_at_equilibrium=True,
                                              name=f"{cfg.name}-n{n}-s{seed}")
                         runs[(n, seed)] = self.run_config(member.name, member, self.out_dir / "fig6" / member.name,
                                                           plots=False)
