@@ -51,7 +51,7 @@ def test_cli_quick_subset_writes_runs_figures_and_keeps_the_rest_of_the_doc(real
     assert rows["fig7"][1] == "13 MPa after about 20 min"
     assert "47" in rows["fig4"][1]
     assert all(len(cells) == 6 for cells in rows.values())
-    assert rows["fig7"][2].endswith("0 broken beams") or "broken beams" in rows["fig7"][2]
+    assert re.match(r"\d+\.\d MPa, within 5 % of it from t = [\d.]+ s; stopped at 0\.2 s", rows["fig7"][2]), rows["fig7"]
 
 
 def fracturing(name: str):

@@ -212,9 +212,14 @@ class Runner:
                     for seed in self.scale.ensemble_seeds:
                         # a member stops once its fracture is final (pressure and breaks
                         # steady), not at the scenario's t_end: the rock is static within ~1 s
-                        member = cfg.replace(nx=n, ny=n, seed=seed, vtk=False, stop_at_equilibrium=True,
-                                             name=f"{cfg.name}-n{n}-s{seed}")
-                        runs[(n, seed)] = self.run_config(member.name, member, self.out_dir / "fig6" / member.name,
+                        label = f"{cfg.name}-n{n}-s{seed}"
+                        try:
+                            member = cfg.replace(nx=n, ny=n, seed=seed, vtk=False, name=label,
+                                                 stop_at_equilibrium=True)
+                        except ConfigError as err:
+                            runs[(n, seed)] = RunFailed(label, _one_line(err))
+                            continue
+                        runs[(n, seed)] = self.run_config(label, member, self.out_dir / "fig6" / label,
                                                           plots=False)
                 cfg = runs
             self.ensembles[base] = cfg
@@ -376,7 +381,8 @@ def _header(scale: Scale, rows: list[Row], rows_all: list[Row], quick: bool,
     text += ". Ensemble (Fig. 6): N = " + ", ".join(map(str, scale.ensemble_sizes))
     text += f" x seeds {', '.join(map(str, scale.ensemble_seeds))}."
     if len(rows) < len(rows_all):
-        text += f" Only rows {', '.join(r.id for r in rows)} were regenerated; other rows, if any, are from an earlier run."
+        text += (f" Only rows {', '.join(r.id for r in rows)} were regenerated; other rows, "
+                 "if any, are from an earlier run.")
     return text + " Edit the Paper and Reason columns in `python/hydrofrac/reproduction_notes.toml`."
 
 
@@ -392,8 +398,9 @@ def _plot_ensembles(runner: Runner, out: Path, log: Callable[[str], None]) -> No
         for (base, runs), marker in zip(runner.ensembles.items(), "os"):
             if not isinstance(runs, dict):
                 continue
-            points = [(n, fit.dimension) for (n, _), res in runs.items()
-                      if not isinstance(res, RunFailed) and not isinstance(fit := fracture_dimension(res), str)]
+            fits = [(n, fracture_dimension(res)) for (n, _), res in runs.items()
+                    if not isinstance(res, RunFailed)]
+            points = [(n, fit.dimension) for n, fit in fits if not isinstance(fit, str)]
             if points:
                 ax.plot(*zip(*points), marker, label=base, alpha=0.8)
         ax.axhspan(1.052, 1.259, color="0.85", label="paper: 1.052-1.259")
@@ -417,8 +424,10 @@ def add_arguments(parser: Any) -> Any:
     """The options of ``hydrofrac reproduce`` on an argparse parser; returns it."""
     parser.add_argument("--quick", action="store_true",
                         help="reduced sizes and end times (minutes on 2 cores; what CI runs)")
-    parser.add_argument("--out", default=str(DEFAULT_OUT), help=f"output directory (default {DEFAULT_OUT})")
-    parser.add_argument("--only", help="comma-separated row ids (e.g. fig4,fig7; fig12 = both Fig. 12 rows)")
+    parser.add_argument("--out", default=str(DEFAULT_OUT),
+                        help=f"output directory (default {DEFAULT_OUT})")
+    parser.add_argument("--only",
+                        help="comma-separated row ids (e.g. fig4,fig7; fig12 = both Fig. 12 rows)")
     parser.add_argument("--cells", type=int, help="cap nx and ny further (tests)")
     parser.add_argument("--t-end", type=float, dest="t_end", help="cap the end time further (s; tests)")
     parser.add_argument("--doc", help="Markdown file whose marked table is rewritten "
