@@ -184,10 +184,12 @@ class Runner:
                  f"{result.info.get('n_broken', 0)} broken beams; {n_figures} figures)")
         return result
 
-    def _config(self, name: str) -> Union[Config, NotBundled, RunFailed]:
+    def _config(self, name: str, shrunk: bool = True) -> Union[Config, NotBundled, RunFailed]:
         try:
             cfg = self.loader(name)
-            return NotBundled(name) if cfg is None else shrink(cfg, self.scale)
+            if cfg is None:
+                return NotBundled(name)
+            return shrink(cfg, self.scale) if shrunk else cfg
         except (ConfigError, ValueError) as err:
             self.log(f"reproduce: {name}: failed: {_one_line(err)}")
             return RunFailed(name, _one_line(err))
@@ -203,26 +205,32 @@ class Runner:
         return self.outcomes[name]
 
     def ensemble(self, base: str) -> Union[NotBundled, RunFailed, dict]:
-        """{(N, seed): Outcome} of ``base`` on N x N arrays (Fig. 6), under out_dir/fig6/."""
+        """{(N, seed): Outcome} of ``base`` on N x N arrays (Fig. 6), under out_dir/fig6/.
+
+        Every array models the same rock as ``base`` (nx * cell wide, as the bundled sweep
+        ``sweeps/fig6.toml``): the cell is side / N and dt shrinks with it below the base
+        cell (the critical step scales with the cell). A member stops once its fracture is
+        final (pressure and breaks steady), not at the scenario's t_end.
+        """
         if base not in self.ensembles:
-            cfg = self._config(base)
-            if isinstance(cfg, Config):
-                runs = {}
+            raw = self._config(base, shrunk=False)
+            if isinstance(raw, Config):
+                side, cfg = raw.nx * raw.cell, shrink(raw, self.scale)
+                runs: dict = {}
                 for n in self.scale.ensemble_sizes:
                     for seed in self.scale.ensemble_seeds:
-                        # a member stops once its fracture is final (pressure and breaks
-                        # steady), not at the scenario's t_end: the rock is static within ~1 s
                         label = f"{cfg.name}-n{n}-s{seed}"
                         try:
-                            member = cfg.replace(nx=n, ny=n, seed=seed, vtk=False, name=label,
-                                                 stop_at_equilibrium=True)
+                            member = cfg.replace(nx=n, ny=n, cell=side / n, seed=seed, vtk=False,
+                                                 dt=raw.dt * min(1.0, side / n / raw.cell),
+                                                 name=label, stop_at_equilibrium=True)
                         except ConfigError as err:
                             runs[(n, seed)] = RunFailed(label, _one_line(err))
                             continue
                         runs[(n, seed)] = self.run_config(label, member, self.out_dir / "fig6" / label,
                                                           plots=False)
-                cfg = runs
-            self.ensembles[base] = cfg
+                raw = runs
+            self.ensembles[base] = raw
         return self.ensembles[base]
 
 

@@ -22,11 +22,10 @@ def _mpa(p: float) -> str:
 
 
 def _extent_ratio(res: Any) -> float:
-    """x extent over y extent of the fluid region at the end (last snapshot's boundary)."""
-    import numpy as np
+    """x extent over y extent of the broken beams' sides at the end (analysis.anisotropy)."""
+    from .analysis import anisotropy
 
-    boundary = np.asarray(res.snapshots[-1].boundary).reshape(-1, 2)
-    return float(np.ptp(boundary[:, 0]) / max(np.ptp(boundary[:, 1]), 1e-300))
+    return anisotropy(res)
 
 
 def _n_broken(res: Any) -> int:
@@ -46,8 +45,8 @@ def metric_shape(results: list) -> str:
     res = results[0]
     if _n_broken(res) == 0:
         return _no_break(res)
-    return (f"x/y extent {_extent_ratio(res):.2f}; {_n_broken(res)} broken beams; stopped at "
-            f"{_t_last(res):.4g} s ({res.stop_reason or 'end of run'})")
+    return (f"x/y extent of the broken sides {_extent_ratio(res):.2f}; {_n_broken(res)} broken "
+            f"beams; stopped at {_t_last(res):.4g} s ({res.stop_reason or 'end of run'})")
 
 
 def fracture_dimension(res: Any) -> Any:
