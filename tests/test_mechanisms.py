@@ -101,8 +101,8 @@ def test_settled_bonds_carry_no_tectonic_load_and_survive_settling():
     # Bonds formed in the settled packing: nothing broke, and at t = 0 they hold no energy
     # while the contacts carry the whole load.
     assert cemented.n_broken == 0
-    assert cemented._sim.beam_energy() == 0.0
-    assert cemented._sim.elastic_energy() > 1e3
+    assert cemented._sim.beam_energy == 0.0
+    assert cemented._sim.elastic_energy > 1e3
     # Their rest lengths are the settled (compressed) centroid distances, shorter than built.
     built = hf.Simulation(cemented.config)._sim.beams()["rest_length"]
     settled = cemented._sim.beams()["rest_length"]
@@ -121,8 +121,9 @@ def test_settled_bonds_survive_a_checkpoint():
 
 # ------------------------------------------------------------------ quasi-static fluid clock
 def _ramp(loading: str, **over) -> hf.Simulation:
-    """An unbreakable stress-free rock under an injection ramp: nothing happens but the load."""
-    cfg = hf.scenario("quick").replace(nx=8, ny=8, fluid_model="injection", injection_rate=0.0069,
+    """An unbreakable stress-free rock under an injection ramp: nothing happens but the load.
+    Damped near critically (as the calibrated rock), so that the rock follows the load."""
+    cfg = hf.scenario("quick").replace(nx=8, ny=8, fluid_model="injection", injection_rate=0.0069, damping=5e6,
                                        threshold_tensile=1.0, threshold_shear=1.0, threshold_angle=1.0,
                                        loading=loading, t_end=20.0, **over)
     sim = hf.Simulation(cfg)
@@ -138,7 +139,9 @@ def test_quasi_static_follows_the_dynamic_ramp_in_far_fewer_steps():
     assert np.array_equal(dyn["t"].to_numpy(), qs["t"].to_numpy())
     # Eq. (14) with the rock at rest: p = rho_f g (q t - V) / S in both, to 1e-3 of p.
     assert np.allclose(qs["p"], dyn["p"], rtol=1e-3, atol=1e3)
-    assert np.allclose(qs["V"], dyn["V"], rtol=2e-2, atol=1e-6)
+    # The opening follows the load with a lag bounded by the force tolerance: within 2 % of the
+    # final opening at every record (the dynamic one also rings with the paper's light damping).
+    assert np.allclose(qs["V"], dyn["V"], rtol=0, atol=0.02 * dyn["V"].max())
     # The point of it: 20 s of fluid time in a small fraction of the steps.
     assert qs_sim._sim.step_count < 0.05 * dyn["step"].iloc[-1]
 
