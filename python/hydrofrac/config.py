@@ -83,6 +83,9 @@ class Config(BaseModel):
     sigma_x: float = _f(0.0, "Stress on the border elements normal to x, compressive positive (Pa)", ge=0)
     sigma_y: float = _f(0.0, "Stress on the border elements normal to y, compressive positive (Pa)", ge=0)
     border_width: float = _f(6.0, "Width of the border elements (m)", gt=0)
+    boundary: Literal["free", "walls"] = _f(
+        "free", "What closes the sides without stress: free (free surfaces, the fluid escapes there) "
+        "or walls (a closed box: a border element held in place, the far-field rock)")
     stress_ramp_time: float = _f(0.5, "Time over which the border stress ramps up from zero (s)", ge=0)
     settle_tolerance: float = _f(1e-6, "Settling ends when kinetic < this x elastic energy (-)", gt=0)
     settle_max_time: float = _f(5.0, "Settling ends at the latest after this long (s)", ge=0)
@@ -193,7 +196,7 @@ TABLES: dict[str, tuple[str, ...]] = {
              "shear_modulus", "granular_modulus", "contact_law", "damping", "threshold_tensile",
              "threshold_shear", "threshold_angle", "threshold_distribution", "threshold_exponent",
              "threshold_weibull_modulus", "threshold_seed", "bond_rest_state"),
-    "stress": ("sigma_x", "sigma_y", "border_width", "stress_ramp_time", "settle_tolerance",
+    "stress": ("sigma_x", "sigma_y", "border_width", "boundary", "stress_ramp_time", "settle_tolerance",
                "settle_max_time"),
     "fluid": ("fluid_model", "p0", "injection_rate", "column_section", "fluid_density", "gravity",
               "hole"),

@@ -29,11 +29,23 @@ pub struct Borders {
     pub stress: [f64; 4],
     /// Length of each element (the domain side it lies along) (m).
     pub length: [f64; 4],
+    /// Held in place: a wall with no stress of a closed box (`boundary = "walls"`).
+    pub fixed: [bool; 4],
 }
 
 impl Borders {
     /// Border elements around `domain` for stresses sigma_x (left/right) and sigma_y (bottom/top).
-    pub fn new(domain: [f64; 4], width: f64, stress_xy: [f64; 2], density: f64, thickness: f64, young_modulus: f64) -> Self {
+    /// With `walls`, the sides without stress get a fixed element too (a closed box); without,
+    /// they are free boundaries.
+    pub fn new(
+        domain: [f64; 4],
+        width: f64,
+        stress_xy: [f64; 2],
+        density: f64,
+        thickness: f64,
+        young_modulus: f64,
+        walls: bool,
+    ) -> Self {
         let (w, h) = (domain[2] - domain[0], domain[3] - domain[1]);
         let length = [h, h, w, w];
         let span = [w, w, h, h];
@@ -44,7 +56,7 @@ impl Borders {
         Borders {
             domain,
             width,
-            active: stress.map(|s| s > 0.0),
+            active: stress.map(|s| s > 0.0 || walls),
             displacement: [0.0; 4],
             velocity: [0.0; 4],
             force: [0.0; 4],
@@ -52,11 +64,17 @@ impl Borders {
             damping,
             stress,
             length,
+            fixed: stress.map(|s| walls && s == 0.0),
         }
     }
 
     pub fn any_active(&self) -> bool {
         self.active.iter().any(|&a| a)
+    }
+
+    /// Whether any element carries a stress (then the rock settles before t = 0).
+    pub fn any_loaded(&self) -> bool {
+        (0..4).any(|s| self.active[s] && !self.fixed[s])
     }
 
     /// Unit normal pointing into the domain.

@@ -15,7 +15,7 @@ use crate::geometry::voronoi::Tessellation;
 pub use beams::{Beams, BreakMode};
 pub use bodies::Bodies;
 pub use borders::Borders;
-pub use params::{BondRestState, ContactLaw, FluidModel, Loading, Params, ThresholdDistribution};
+pub use params::{BondRestState, Boundary, ContactLaw, FluidModel, Loading, Params, ThresholdDistribution};
 pub use topology::Topology;
 pub use values::Value;
 
@@ -73,6 +73,7 @@ impl Model {
             params.density,
             params.thickness,
             params.young_modulus,
+            params.boundary == Boundary::Walls,
         );
         Ok(Model { params, tessellation, bodies, beams, borders, topology })
     }

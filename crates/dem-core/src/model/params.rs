@@ -90,6 +90,32 @@ impl BondRestState {
     }
 }
 
+/// What closes the domain (docs/MODEL.md §6).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Boundary {
+    /// Border elements only where a stress acts; the other sides are free surfaces.
+    Free,
+    /// A closed box: the sides without stress get a border element held in place (the far-field
+    /// rock), so the fluid and the rock stay inside the 120 m box of the paper's border elements.
+    Walls,
+}
+
+impl Boundary {
+    pub fn parse(name: &str) -> Result<Self> {
+        match name {
+            "free" => Ok(Boundary::Free),
+            "walls" => Ok(Boundary::Walls),
+            other => Err(DemError::param("boundary", format!("must be free or walls; got {other:?}"))),
+        }
+    }
+    pub fn name(self) -> &'static str {
+        match self {
+            Boundary::Free => "free",
+            Boundary::Walls => "walls",
+        }
+    }
+}
+
 /// How the fluid clock advances against the mechanical step (docs/MODEL.md §11).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Loading {
@@ -186,6 +212,8 @@ pub struct Params {
     pub sigma_y: f64,
     /// Border elements' width (m); their length is the domain side (Sec. II: 120 m x 6 m).
     pub border_width: f64,
+    /// What closes the sides without stress.
+    pub boundary: Boundary,
     /// Time over which the border stress ramps from zero (s).
     pub stress_ramp_time: f64,
     /// Settling ends when kinetic energy < settle_tolerance * elastic energy (after the ramp).
@@ -268,6 +296,7 @@ impl Default for Params {
             sigma_x: 0.0,
             sigma_y: 0.0,
             border_width: 6.0,
+            boundary: Boundary::Free,
             stress_ramp_time: 0.5,
             settle_tolerance: 1e-6,
             settle_max_time: 5.0,

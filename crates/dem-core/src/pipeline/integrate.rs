@@ -107,7 +107,7 @@ pub fn kick(bodies: &mut Bodies, damping: f64, dt: f64) -> f64 {
 /// The border elements, one translational degree of freedom each: first half kick and drift.
 pub fn drift_borders(borders: &mut Borders, dt: f64) {
     for s in 0..4 {
-        if !borders.active[s] {
+        if !borders.active[s] || borders.fixed[s] {
             continue;
         }
         let half = 0.5 * dt / borders.mass[s];
@@ -119,7 +119,7 @@ pub fn drift_borders(borders: &mut Borders, dt: f64) {
 /// The border elements' second half kick.
 pub fn kick_borders(borders: &mut Borders, dt: f64) {
     for s in 0..4 {
-        if !borders.active[s] {
+        if !borders.active[s] || borders.fixed[s] {
             continue;
         }
         let half = 0.5 * dt / borders.mass[s];

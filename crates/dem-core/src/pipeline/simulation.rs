@@ -136,7 +136,7 @@ impl Simulation {
             None
         };
         let incidence = BeamIncidence::build(model.bodies.len(), &model.beams);
-        let settling = model.borders.any_active();
+        let settling = model.borders.any_loaded();
         let mut sim = Simulation {
             state: RunState {
                 step: 0,
@@ -384,7 +384,7 @@ impl Simulation {
         }
         let mut ratio = worst / force_scale;
         for s in 0..4 {
-            if br.active[s] {
+            if br.active[s] && !br.fixed[s] {
                 ratio = ratio.max(br.force[s].abs() / br.load(s, 1.0, p.thickness));
             }
         }
@@ -409,7 +409,7 @@ impl Simulation {
         let elastic = self.state.beam_energy + self.state.contact_energy;
         let br = &self.model.borders;
         let balanced = (0..4)
-            .all(|s| !br.active[s] || br.force[s].abs() <= SETTLE_FORCE_TOLERANCE * br.load(s, 1.0, p.thickness));
+            .all(|s| !br.active[s] || br.fixed[s] || br.force[s].abs() <= SETTLE_FORCE_TOLERANCE * br.load(s, 1.0, p.thickness));
         (balanced && kinetic <= p.settle_tolerance * elastic) || t >= p.stress_ramp_time + p.settle_max_time
     }
 
