@@ -89,6 +89,9 @@ class Simulation:
     def injected_volume(self) -> float: ...
     @property
     def n_wet_sides(self) -> int: ...
+    @property
+    def open_fluid_loops(self) -> int:
+        """Fluid-boundary walks that did not close (0 unless the topology is broken)."""
     def fracture_boundary(self) -> F64:
         """(M, 2) closed walk of the main fluid loop (first point not repeated)."""
     def fracture_loops(self) -> list[F64]:

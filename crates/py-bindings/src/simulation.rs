@@ -21,6 +21,17 @@ pub struct PySimulation {
 }
 
 impl PySimulation {
+    /// Refuses to act on a state that a failed step left part-way (stepping, checkpointing,
+    /// cutting, assigning): only a restore gives a usable state again.
+    fn check_usable(&self) -> PyResult<()> {
+        match &self.failed {
+            Some(why) => Err(SimulationError::new_err(format!(
+                "a previous step failed ({why}); the state is not usable: restore a checkpoint"
+            ))),
+            None => Ok(()),
+        }
+    }
+
     fn check_index(&self, i: i64) -> PyResult<usize> {
         let n = self.sim.model.bodies.len() as i64;
         if (0..n).contains(&i) {
@@ -45,6 +56,7 @@ impl PySimulation {
     }
 
     fn assign_state(&mut self, value: PyReadonlyArray2<'_, f64>, velocities: bool) -> PyResult<()> {
+        self.check_usable()?;
         let a = value.as_array();
         let n = self.sim.model.bodies.len();
         let what = if velocities { "velocities" } else { "positions" };
@@ -109,11 +121,7 @@ impl PySimulation {
         if n < 0 {
             return Err(PyValueError::new_err(format!("n: must be >= 0, got {n}")));
         }
-        if let Some(why) = &self.failed {
-            return Err(SimulationError::new_err(format!(
-                "a previous step failed ({why}); the state is not usable: restore a checkpoint"
-            )));
-        }
+        self.check_usable()?;
         let mut done = 0u64;
         let total = n as u64;
         while done < total {
@@ -354,6 +362,11 @@ impl PySimulation {
     fn n_wet_sides(&self) -> usize {
         self.sim.region.boundary_half_edges(&self.sim.model.topology, &self.sim.model.bodies).count()
     }
+    /// Fluid-boundary walks that did not close (0 unless the topology is broken).
+    #[getter]
+    fn open_fluid_loops(&self) -> usize {
+        self.sim.region.open_loops
+    }
 
     /// (M, 2) closed walk of the main fluid loop.
     fn fracture_boundary<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
@@ -434,6 +447,7 @@ impl PySimulation {
 
     /// Clamp polygon i (it no longer moves).
     fn set_fixed(&mut self, i: i64, fixed: bool) -> PyResult<()> {
+        self.check_usable()?;
         let i = self.check_index(i)?;
         let b = &mut self.sim.model.bodies;
         b.fixed[i] = fixed;
@@ -444,6 +458,7 @@ impl PySimulation {
 
     /// A constant external force (N) and torque (N m) on polygon i.
     fn set_external_load(&mut self, i: i64, fx: f64, fy: f64, torque: f64) -> PyResult<()> {
+        self.check_usable()?;
         let i = self.check_index(i)?;
         if !(fx.is_finite() && fy.is_finite() && torque.is_finite()) {
             return Err(PyValueError::new_err("load: must be finite"));
@@ -458,6 +473,7 @@ impl PySimulation {
     /// Pre-cut a crack along the segment (x0, y0)-(x1, y1): every intact beam whose side
     /// crosses it is removed (not logged as a break); the fluid enters where it touches.
     fn cut(&mut self, x0: f64, y0: f64, x1: f64, y1: f64) -> PyResult<usize> {
+        self.check_usable()?;
         if ![x0, y0, x1, y1].iter().all(|v| v.is_finite()) {
             return Err(PyValueError::new_err("cut: segment coordinates must be finite"));
         }
@@ -465,8 +481,9 @@ impl PySimulation {
         Ok(self.sim.cut(v(x0, y0), v(x1, y1)))
     }
 
-    fn checkpoint_bytes<'py>(&self, py: Python<'py>) -> Bound<'py, PyBytes> {
-        PyBytes::new(py, &self.sim.checkpoint())
+    fn checkpoint_bytes<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyBytes>> {
+        self.check_usable()?;
+        Ok(PyBytes::new(py, &self.sim.checkpoint()))
     }
 
     #[staticmethod]

@@ -1,15 +1,32 @@
 //! Checkpoints: the whole dynamic state in a small little-endian binary format, so that a
 //! restored simulation continues bitwise identically. The static model (polygons, beams) is
 //! rebuilt from the stored parameters and tessellation exactly as at construction.
+//!
+//! Format 02 ends with an FNV-1a checksum of everything before it, so a flipped or cut byte is
+//! refused as such; every length, index, vertex id, side label and enum code is range-checked
+//! as well (unknown codes are refused, never mapped to a default). Format 01 (no checksum) is
+//! still read.
 
 use super::simulation::{BreakEvent, Phase, Simulation, StopReason};
 use crate::error::{DemError, Result};
 use crate::fluid::region::FluidRegion;
 use crate::geometry::voronoi::{Side, SideLabel, Tessellation};
+use crate::geometry::clip::MAX_VERTICES;
 use crate::geometry::Vec2;
 use crate::model::{BreakMode, Params, Value};
 
-const MAGIC: &[u8; 8] = b"HFCKPT01";
+const MAGIC: &[u8; 8] = b"HFCKPT02";
+/// The previous format: the same fields, no checksum.
+const MAGIC_V1: &[u8; 8] = b"HFCKPT01";
+
+/// 64-bit FNV-1a of `data` (a corruption check, not a cryptographic hash).
+fn checksum(data: &[u8]) -> u64 {
+    data.iter().fold(0xcbf2_9ce4_8422_2325_u64, |h, &b| (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3))
+}
+
+fn corrupt(what: impl Into<String>) -> DemError {
+    DemError::Checkpoint(what.into())
+}
 
 #[derive(Default)]
 struct Writer(Vec<u8>);
@@ -63,17 +80,30 @@ impl Reader<'_> {
         Ok(u64::from_le_bytes(self.take(8)?.try_into().expect("8 bytes")))
     }
     fn len(&mut self) -> Result<usize> {
-        let n = self.u64()? as usize;
-        if n > self.data.len() {
-            return Err(DemError::Checkpoint("corrupt length".into()));
+        // Every element takes at least one byte: a longer count is damage.
+        let n = self.u64()?;
+        if n > (self.data.len() - self.at) as u64 {
+            return Err(corrupt(format!("length {n} longer than the remaining data")));
         }
-        Ok(n)
+        Ok(n as usize)
     }
     fn f64(&mut self) -> Result<f64> {
         Ok(f64::from_bits(self.u64()?))
     }
     fn bool(&mut self) -> Result<bool> {
-        Ok(self.take(1)?[0] != 0)
+        match self.take(1)?[0] {
+            0 => Ok(false),
+            1 => Ok(true),
+            b => Err(corrupt(format!("bad flag byte {b} at offset {}", self.at - 1))),
+        }
+    }
+    /// An index that must be below `n`.
+    fn index(&mut self, n: usize, what: &str) -> Result<usize> {
+        let i = self.u64()?;
+        if i >= n as u64 {
+            return Err(corrupt(format!("{what} {i} out of range (0..{n})")));
+        }
+        Ok(i as usize)
     }
     fn str(&mut self) -> Result<String> {
         let n = self.len()?;
@@ -140,7 +170,10 @@ fn label_code(l: SideLabel) -> u64 {
     }
 }
 
-fn label_from(code: u64) -> Result<SideLabel> {
+fn label_from(code: u64, n_cells: usize, own: usize) -> Result<SideLabel> {
+    if code >= 8 && (code - 8 >= n_cells as u64 || code - 8 == own as u64) {
+        return Err(corrupt(format!("side label of cell {own}: neighbour {} out of range", code - 8)));
+    }
     Ok(match code {
         0 => SideLabel::Border(Side::Left),
         1 => SideLabel::Border(Side::Right),
@@ -150,6 +183,53 @@ fn label_from(code: u64) -> Result<SideLabel> {
         c if c >= 8 => SideLabel::Cell((c - 8) as usize),
         _ => return Err(DemError::Checkpoint("bad side label".into())),
     })
+}
+
+fn break_mode(code: u64) -> Result<BreakMode> {
+    Ok(match code {
+        0 => BreakMode::Tension,
+        1 => BreakMode::Shear,
+        2 => BreakMode::Bending,
+        _ => return Err(corrupt(format!("unknown break mode {code}"))),
+    })
+}
+
+fn phase_from(code: u64) -> Result<Phase> {
+    Ok(match code {
+        0 => Phase::Settling,
+        1 => Phase::Running,
+        2 => Phase::Stopped,
+        _ => return Err(corrupt(format!("unknown phase {code}"))),
+    })
+}
+
+fn stop_reason_from(code: u64) -> Result<Option<StopReason>> {
+    Ok(match code {
+        0 => Some(StopReason::EndTime),
+        1 => Some(StopReason::Equilibrium),
+        2 => Some(StopReason::TargetVolume),
+        3 => Some(StopReason::Breakthrough),
+        u64::MAX => None,
+        _ => return Err(corrupt(format!("unknown stop reason {code}"))),
+    })
+}
+
+/// The stored tessellation must describe convex cells over existing vertices and neighbours.
+fn check_tessellation(t: &Tessellation) -> Result<()> {
+    let [x0, y0, x1, y1] = t.domain;
+    if !t.domain.iter().all(|v| v.is_finite()) || x1 <= x0 || y1 <= y0 {
+        return Err(corrupt("domain is not a finite rectangle"));
+    }
+    if t.n_cells() == 0 || t.sites.len() != t.n_cells() {
+        return Err(corrupt(format!("{} sites for {} cells", t.sites.len(), t.n_cells())));
+    }
+    for c in 0..t.n_cells() {
+        let k = t.cell_vertices[c].len();
+        if !(3..=MAX_VERTICES).contains(&k) {
+            return Err(corrupt(format!("cell {c} has {k} vertices (allowed 3..={MAX_VERTICES})")));
+        }
+    }
+    Ok(())
 }
 
 impl Simulation {
@@ -233,14 +313,26 @@ impl Simulation {
         w.u64(s.leakoff_loops.len() as u64);
         s.leakoff_loops.iter().for_each(|l| w.vec2s(l));
         w.f64(self.neighbors.skin);
+        let sum = checksum(&w.0);
+        w.u64(sum);
         w.0
     }
 
     /// A simulation from [`Simulation::checkpoint`] bytes.
     pub fn restore(data: &[u8]) -> Result<Simulation> {
-        if data.len() < MAGIC.len() || &data[..MAGIC.len()] != MAGIC {
-            return Err(DemError::Checkpoint("not a hydrofrac checkpoint (bad magic)".into()));
-        }
+        let magic = data.get(..MAGIC.len());
+        let data = if magic == Some(MAGIC.as_slice()) {
+            let body = data.len().checked_sub(8).filter(|&n| n >= MAGIC.len()).ok_or_else(|| corrupt("truncated data"))?;
+            let stored = u64::from_le_bytes(data[body..].try_into().expect("8 bytes"));
+            if checksum(&data[..body]) != stored {
+                return Err(corrupt("checksum mismatch (the data are damaged or truncated)"));
+            }
+            &data[..body]
+        } else if magic == Some(MAGIC_V1.as_slice()) {
+            data
+        } else {
+            return Err(corrupt("not a hydrofrac checkpoint (bad magic)"));
+        };
         let mut r = Reader { data, at: MAGIC.len() };
         let mut params = Params::default();
         for _ in 0..r.len()? {
@@ -256,17 +348,18 @@ impl Simulation {
         let vertices = r.vec2s()?;
         let n_cells = r.len()?;
         let (mut cell_vertices, mut edge_labels) = (Vec::with_capacity(n_cells), Vec::with_capacity(n_cells));
-        for _ in 0..n_cells {
+        for c in 0..n_cells {
             let k = r.len()?;
             let (mut ids, mut labels) = (Vec::with_capacity(k), Vec::with_capacity(k));
             for _ in 0..k {
-                ids.push(r.u64()? as usize);
-                labels.push(label_from(r.u64()?)?);
+                ids.push(r.index(vertices.len(), "vertex id")?);
+                labels.push(label_from(r.u64()?, n_cells, c)?);
             }
             cell_vertices.push(ids);
             edge_labels.push(labels);
         }
         let tess = Tessellation { domain, sites, vertices, cell_vertices, edge_labels };
+        check_tessellation(&tess)?;
         let mut sim = Simulation::new(params, tess)?;
         let n = sim.model.bodies.len();
         let check = |len: usize, what: &str| {
@@ -301,6 +394,16 @@ impl Simulation {
         ] {
             check(len, "polygon state")?;
         }
+        // Positions far outside the domain (ten diagonals) are damage, not rock.
+        let [x0, y0, x1, y1] = sim.model.tessellation.domain;
+        let (centre, reach) = (Vec2::new(0.5 * (x0 + x1), 0.5 * (y0 + y1)), 10.0 * (x1 - x0).hypot(y1 - y0));
+        let near = |p: &Vec2| p.is_finite() && (*p - centre).norm() <= reach;
+        if !(b.position.iter().all(near)
+            && b.velocity.iter().all(|v| v.is_finite())
+            && b.angle.iter().chain(&b.angular_velocity).all(|x| x.is_finite()))
+        {
+            return Err(corrupt("polygon position or velocity not finite or far outside the domain"));
+        }
         b.update_world_vertices();
         let beams = &mut sim.model.beams;
         let n_beams = beams.len();
@@ -331,8 +434,15 @@ impl Simulation {
         let hole = r.u64()?;
         let initial_area = r.f64()?;
         let breakthrough = r.bool()?;
-        if wet.len() != sim.model.topology.owner.len() || (hole != u64::MAX && hole as usize >= n) {
-            return Err(DemError::Checkpoint("fluid region does not match the polygons".into()));
+        let n_half = sim.model.topology.owner.len();
+        // Before t = 0 (settling, or no fluid) the region is empty: no hole, nothing wet.
+        let valid_region = if hole == u64::MAX {
+            wet.iter().all(|&w| !w) && (wet.is_empty() || wet.len() == n_half)
+        } else {
+            wet.len() == n_half && hole < n as u64 && !sim.model.bodies.active[hole as usize]
+        };
+        if !valid_region {
+            return Err(corrupt("fluid region does not match the polygons"));
         }
         sim.region = if hole == u64::MAX {
             FluidRegion::default()
@@ -347,18 +457,11 @@ impl Simulation {
         s.step = r.u64()?;
         s.time = r.f64()?;
         s.settle_time = r.f64()?;
-        s.phase = match r.u64()? {
-            0 => Phase::Settling,
-            1 => Phase::Running,
-            _ => Phase::Stopped,
-        };
-        s.stop_reason = match r.u64()? {
-            0 => Some(StopReason::EndTime),
-            1 => Some(StopReason::Equilibrium),
-            2 => Some(StopReason::TargetVolume),
-            3 => Some(StopReason::Breakthrough),
-            _ => None,
-        };
+        s.phase = phase_from(r.u64()?)?;
+        s.stop_reason = stop_reason_from(r.u64()?)?;
+        if s.stop_reason.is_some() != (s.phase == Phase::Stopped) {
+            return Err(corrupt("stop reason does not match the phase"));
+        }
         s.pressure = r.f64()?;
         s.fracture_volume = r.f64()?;
         s.lost_volume = r.f64()?;
@@ -373,22 +476,141 @@ impl Simulation {
                 Ok(BreakEvent {
                     time: r.f64()?,
                     step: r.u64()?,
-                    beam: r.u64()? as usize,
-                    mode: BreakMode::from_index(r.u64()? as u8),
+                    beam: r.index(n_beams, "break event beam")?,
+                    mode: break_mode(r.u64()?)?,
                     position: r.vec2()?,
                     energy: r.f64()?,
                 })
             })
             .collect::<Result<_>>()?;
-        if s.events.iter().any(|e| e.beam >= n_beams) {
-            return Err(DemError::Checkpoint("break event of a beam that does not exist".into()));
-        }
         s.equilibrium_samples = (0..r.len()?)
             .map(|_| Ok((r.f64()?, r.f64()?, r.u64()? as usize)))
             .collect::<Result<_>>()?;
         s.leakoff_loops = (0..r.len()?).map(|_| r.vec2s()).collect::<Result<_>>()?;
-        sim.neighbors = super::neighbors::NeighborList::new(r.f64()?);
+        let skin = r.f64()?;
+        if !(skin.is_finite() && skin >= 0.0 && skin <= reach) {
+            return Err(corrupt(format!("neighbour skin {skin} is not a finite length")));
+        }
+        if r.at != data.len() {
+            return Err(corrupt(format!("{} bytes of unexpected trailing data", data.len() - r.at)));
+        }
+        sim.neighbors = super::neighbors::NeighborList::new(skin);
         sim.refresh_leakoff()?;
         Ok(sim)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::rng::SplitMix64;
+    use crate::model::FluidModel;
+
+    fn stressed(fluid: bool) -> Simulation {
+        let mut p = Params::default();
+        p.sigma_x = 20e6;
+        p.sigma_y = 10e6;
+        p.stress_ramp_time = 0.01;
+        p.settle_max_time = 0.01;
+        if fluid {
+            p.fluid_model = FluidModel::Column;
+            p.p0 = 30e6;
+        }
+        Simulation::from_lattice(p, 5, 5, 4.8, 1.0, 3).unwrap()
+    }
+
+    fn same_state(a: &Simulation, b: &Simulation) {
+        assert_eq!(a.state.step, b.state.step);
+        assert_eq!(a.state.phase, b.state.phase);
+        let bits = |s: &Simulation| s.model.bodies.position.iter().map(|p| (p.x.to_bits(), p.y.to_bits())).collect::<Vec<_>>();
+        assert_eq!(bits(a), bits(b));
+    }
+
+    #[test]
+    fn a_checkpoint_taken_while_settling_resumes_bitwise() {
+        let mut sim = stressed(true);
+        sim.step(20).unwrap();
+        assert_eq!(sim.state.phase, Phase::Settling);
+        let mut back = Simulation::restore(&sim.checkpoint()).expect("restore while settling");
+        // Continue both past t = 0 and compare.
+        while sim.state.phase == Phase::Settling {
+            sim.step(50).unwrap();
+        }
+        sim.step(30).unwrap();
+        back.step(sim.state.step - back.state.step).unwrap();
+        same_state(&sim, &back);
+        assert_eq!(sim.region.area.to_bits(), back.region.area.to_bits());
+    }
+
+    #[test]
+    fn a_region_claimed_before_t0_with_wet_sides_is_refused() {
+        let sim = stressed(true);
+        let mut bytes = sim.checkpoint();
+        // Tamper: replace the empty wet list by one "true" flag, recompute the checksum.
+        let body = bytes.len() - 8;
+        let text = &bytes[..body];
+        // The wet list is written as length 0 followed by the hole u64::MAX: find that pattern.
+        // (and A0 = 0.0, no breakthrough, then the step count 0)
+        let pattern: Vec<u8> = [&0u64.to_le_bytes()[..], &u64::MAX.to_le_bytes(), &[0u8; 9], &0u64.to_le_bytes()].concat();
+        let at = text.windows(pattern.len()).position(|w| w == pattern.as_slice()).expect("empty region in the bytes");
+        let mut tampered = text[..at].to_vec();
+        tampered.extend_from_slice(&1u64.to_le_bytes());
+        tampered.push(1);
+        tampered.extend_from_slice(&text[at + 8..]);
+        let sum = checksum(&tampered);
+        tampered.extend_from_slice(&sum.to_le_bytes());
+        bytes = tampered;
+        let err = Simulation::restore(&bytes).err().expect("refused");
+        assert!(err.to_string().contains("fluid region"), "{err}");
+    }
+
+    #[test]
+    fn every_damaged_byte_and_cut_is_refused() {
+        let mut sim = stressed(true);
+        while sim.state.phase == Phase::Settling {
+            sim.step(50).unwrap();
+        }
+        sim.step(20).unwrap();
+        let good = sim.checkpoint();
+        let mut rng = SplitMix64::new(7);
+        for _ in 0..300 {
+            let mut bad = good.clone();
+            let at = (rng.next_u64() % bad.len() as u64) as usize;
+            bad[at] ^= 1 << (rng.next_u64() % 8);
+            assert!(Simulation::restore(&bad).is_err(), "flip at {at} accepted");
+        }
+        for cut in [0, 1, 7, 8, 9, 100, good.len() / 2, good.len() - 9, good.len() - 1] {
+            assert!(Simulation::restore(&good[..cut]).is_err(), "cut at {cut} accepted");
+        }
+    }
+
+    /// Structural damage behind a valid checksum (what a buggy writer could produce): every
+    /// length, index and code is checked, so the result is an error or a usable simulation,
+    /// never a panic.
+    #[test]
+    fn damaged_fields_behind_a_valid_checksum_never_panic() {
+        let sim = stressed(true);
+        let good = sim.checkpoint();
+        let body = &good[..good.len() - 8];
+        let mut rng = SplitMix64::new(11);
+        let mut refused = 0;
+        for case in 0..1000 {
+            let mut bad = body.to_vec();
+            let at = MAGIC.len() + (rng.next_u64() % (bad.len() - MAGIC.len()) as u64) as usize;
+            if case % 2 == 0 {
+                bad[at] ^= 1 << (rng.next_u64() % 8);
+            } else {
+                bad[at] = (rng.next_u64() & 0xff) as u8;
+            }
+            let sum = checksum(&bad);
+            bad.extend_from_slice(&sum.to_le_bytes());
+            let out = std::panic::catch_unwind(|| Simulation::restore(&bad).map(|mut s| s.step(3)));
+            match out {
+                Err(_) => panic!("case {case}: restore panicked (byte {at})"),
+                Ok(Err(_)) | Ok(Ok(Err(_))) => refused += 1,
+                Ok(Ok(Ok(_))) => {}
+            }
+        }
+        assert!(refused > 100, "only {refused} of 1000 damaged checkpoints refused");
     }
 }
