@@ -86,7 +86,7 @@ def test_toml_round_trip(tmp_path, cfg):
 def test_tables_and_flat_keys_mix(tmp_path):
     f = tmp_path / "c.toml"
     f.write_text('name = "x"\nnx = 10\n[rock]\nny = 12\n[fluid]\nfluid_model = "column"\n'
-                 'dt = 5e-5\n[leakoff]\nleakoff = true\n[run]\nt_end = 3.0\n')
+                 '[leakoff]\nleakoff = true\n[run]\ndt = 5e-5\nt_end = 3.0\n')
     c = load_config(f)
     assert (c.nx, c.ny, c.fluid_model, c.dt, c.leakoff, c.t_end) == (10, 12, "column", 5e-5, True, 3.0)
 
@@ -95,13 +95,15 @@ BAD_TOML = {
     "malformed": ("nx = = 3\n", r"invalid TOML"),
     "unknown key": ("[rock]\nyoung = 1e9\n", r"^young: unknown field"),
     "unknown table": ("[rocks]\nnx = 3\n", r"^rocks: unknown table"),
-    "key twice": ("[rock]\nnx = 3\n[run]\nnx = 4\n", r"^nx: given twice"),
+    "key twice": ("nx = 3\n[rock]\nnx = 4\n", r"^nx: given twice"),
+    "key in the wrong table": ("[fluid]\ndt = 5e-5\n", r"^dt: belongs in \[run\], not in \[fluid\]"),
     "wrong type": ('nx = "ten"\n', r"^nx: .*integer"),
     "float for int": ("nx = 2.5\n", r"^nx: .*integer"),
     "negative modulus": ("young_modulus = -1.0\n", r"^young_modulus: .*greater than 0.*allowed: finite number > 0"),
     "dt nan": ("dt = nan\n", r"^dt: .*finite"),
     "fluid_model typo": ('fluid_model = "colum"\n', r"^fluid_model: .*allowed: one of 'none'"),
-    "nx zero": ("nx = 0\n", r"^nx: .*>= 1"),
+    "nx zero": ("nx = 0\n", r"^nx: .*>= 2"),
+    "nx one": ("nx = 1\nny = 1\n", r"^nx: .*>= 2"),
     "threshold above one": ("threshold_tensile = 2.0\n", r"^threshold_tensile: .*<= 1"),
     "bool as int": ("leakoff = 1\n", r"^leakoff: .*bool"),
     "hole wrong length": ("hole = [1.0]\n", r"^hole\[1\]: "),

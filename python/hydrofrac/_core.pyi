@@ -4,7 +4,7 @@ Every error raised by the core is a ``ValueError`` (bad input; the message start
 field name, e.g. ``"dt: 2e-3 is above the critical time step 1.1e-3 ..."``) or a
 ``RuntimeError`` subclass ``SimulationError`` (divergence, solver failure).
 """
-from typing import Optional, Sequence
+from typing import Any, Optional, Sequence
 
 import numpy as np
 import numpy.typing as npt
@@ -129,6 +129,10 @@ class Simulation:
     def border_state(self) -> F64:
         """(4, 3): inner-face coordinate, inward displacement, net force (NaN when absent)."""
     def checkpoint_bytes(self) -> bytes: ...
+    def update_stop_rules(self, changes: dict[str, Any]) -> None:
+        """Change t_end, stop_at_equilibrium, equilibrium_window, equilibrium_tolerance,
+        target_volume or stop_at_breakthrough (any other key: ValueError); a run stopped by a
+        changed rule runs again."""
     @staticmethod
     def from_checkpoint_bytes(data: bytes) -> "Simulation": ...
     def params(self) -> dict: ...

@@ -1,7 +1,7 @@
 """The ``hydrofrac`` command line: run, scenarios, plot, validate.
 
 Bad input ends with one line ``hydrofrac: error: <field>: <message>`` on stderr and exit
-code 2; Ctrl-C during a run writes a checkpoint and exits with 130.
+code 2; Ctrl-C during a run writes a checkpoint and exits with 130, SIGTERM likewise with 143.
 """
 from __future__ import annotations
 
@@ -12,14 +12,76 @@ import sys
 from pathlib import Path
 from typing import Any, NoReturn, Optional, Sequence
 
-from .config import Config, ConfigError, load_config
+from .config import RESUMABLE_KEYS, Config, ConfigError, load_config
 
-EXIT_OK, EXIT_FAILURE, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
+EXIT_OK, EXIT_FAILURE, EXIT_USAGE, EXIT_INTERRUPTED, EXIT_TERMINATED = 0, 1, 2, 130, 143
 DEFAULT_SCENARIO = "fig11"
+# Files a run directory holds (anything else in --out means it is someone else's directory).
+RUN_FILES = {"config.toml", "history.csv", "events.csv", "snapshots.h5", "summary.json",
+             "checkpoint.h5", "fracture.pvd", "vtk"}
 
 
 class UsageError(Exception):
     """Bad input on the command line; the message is the one line shown to the user."""
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM (batch schedulers, ``timeout``) during a run: handled like Ctrl-C."""
+
+
+def _on_sigterm(signum: int, frame: Any) -> None:
+    raise Terminated()
+
+
+def _writable_dir(path: Path, option: str) -> None:
+    """Create ``path`` (and parents) and check a file can be written there; UsageError if not."""
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        probe = path / f".hydrofrac-write-test-{os.getpid()}"
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as err:
+        raise UsageError(f"{option}: cannot write to {path} ({err.strerror or err})") from None
+
+
+def _check_out_dir(out: Path, force: bool) -> None:
+    """Refuse a non-empty directory that is not a run directory (unless --force)."""
+    if not out.is_dir() or force:
+        return
+    foreign = sorted(p.name for p in out.iterdir() if p.name not in RUN_FILES and not p.name.startswith("."))
+    if foreign:
+        shown = ", ".join(foreign[:3]) + (", ..." if len(foreign) > 3 else "")
+        raise UsageError(f"--out: {out} is not empty and not a run directory (holds {shown}); "
+                         "choose another directory or pass --force")
+    if (out / "checkpoint.h5").exists() or (out / "history.csv").exists():
+        raise UsageError(f"--out: {out} already holds a run (use --resume {out} to continue it, "
+                         "or --force to overwrite)")
+
+
+def _resume_config(out: Path, saved: Config, sets: Sequence[str]) -> tuple[Config, dict[str, Any]]:
+    """The config to continue with: the checkpoint's, with ``--set`` changes and any edit of
+    ``DIR/config.toml`` applied when they touch only RESUMABLE_KEYS; else UsageError naming
+    the keys. Returns (config, changed fields)."""
+    changes: dict[str, Any] = {}
+    edited = out / "config.toml"
+    if edited.is_file():
+        on_disk = load_config(edited)
+        changes.update({k: v for k, v in on_disk.model_dump().items() if v != getattr(saved, k)})
+    cli_changes = dict(parse_set(item) for item in sets)
+    changes.update(cli_changes)
+    fixed = sorted(k for k in changes if k not in RESUMABLE_KEYS and k in Config.model_fields)
+    if fixed:
+        source = "--set" if set(fixed) <= set(cli_changes) else f"{edited} differs from the checkpoint in"
+        raise UsageError(f"--resume: {source} {', '.join(fixed)}: cannot change when resuming "
+                         f"(allowed: {', '.join(RESUMABLE_KEYS)}); start a new run instead")
+    cfg = saved.replace(**changes) if changes else saved
+    return cfg, {k: getattr(cfg, k) for k in changes if getattr(cfg, k) != getattr(saved, k)}
+
+
+def _warn_endless(cfg: Config) -> None:
+    if cfg.t_end is None and cfg.target_volume is None and not cfg.stop_at_equilibrium:
+        print("hydrofrac: warning: t_end: not set and no stop rule but breakthrough; the run may not "
+              "end (set t_end, target_volume or stop_at_equilibrium)", file=sys.stderr)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -89,19 +151,21 @@ def _set_threads(value: Optional[str]) -> None:
 def cmd_run(args: argparse.Namespace) -> int:
     _set_threads(args.threads)
     if args.resume is not None:
-        if args.target is not None or args.set:
-            raise UsageError("--resume: give either a run directory to resume or a scenario/--set, not both")
+        if args.target is not None:
+            raise UsageError("--resume: give either a run directory to resume or a scenario, not both")
         out = Path(args.resume)
         if not (out / "checkpoint.h5").is_file():
             raise UsageError(f"--resume: {out} has no checkpoint.h5")
+        _writable_dir(out, "--resume")
     else:
         cfg = resolve_config(args.target, args.set or [])
         stamp = _dt.datetime.now().strftime("%Y%m%d-%H%M%S")
         out = Path(args.out) if args.out else Path("runs") / f"{cfg.name}-{stamp}"
-        if (out / "checkpoint.h5").exists():
-            raise UsageError(f"--out: {out} already holds a run (use --resume {out} to continue it)")
+        _check_out_dir(out, args.force)
+        _writable_dir(out, "--out")
+        _warn_endless(cfg)
 
-    from .simulation import RunInterrupted, Simulation, core_module
+    from .simulation import RunInterrupted, Simulation, check_memory, core_module
 
     try:
         core_error = core_module().SimulationError
@@ -110,21 +174,36 @@ def cmd_run(args: argparse.Namespace) -> int:
         return EXIT_FAILURE
     if args.resume is not None:
         sim = Simulation.restore(out / "checkpoint.h5")
+        cfg, changed = _resume_config(out, sim.config, args.set or [])
+        if changed:
+            sim.update_config(**changed)
+            print(f"hydrofrac: resuming with {', '.join(f'{k} = {v!r}' for k, v in changed.items())}")
         print(f"hydrofrac: resuming {sim.config.name} at t = {sim.time:g} s in {out}")
     else:
+        check_memory(cfg)
         sim = Simulation(cfg)
         print(f"hydrofrac: running {cfg.name} -> {out}")
     sys.stdout.flush()
+    import signal
+
+    try:
+        previous = signal.signal(signal.SIGTERM, _on_sigterm)
+    except ValueError:  # not the main thread (embedded): leave SIGTERM alone
+        previous = None
     try:
         result = sim.run(progress=not args.quiet, out_dir=out)
     except RunInterrupted as stop:
         where = f"; checkpoint {stop.checkpoint} (continue with: hydrofrac run --resume {out})" \
             if stop.checkpoint else ""
-        print(f"hydrofrac: interrupted at t = {sim.time:g} s{where}", file=sys.stderr)
-        return EXIT_INTERRUPTED
+        what = "terminated (SIGTERM)" if isinstance(stop.__context__, Terminated) else "interrupted"
+        print(f"hydrofrac: {what} at t = {sim.time:g} s{where}", file=sys.stderr)
+        return EXIT_TERMINATED if what.startswith("terminated") else EXIT_INTERRUPTED
     except core_error as err:
         _err(str(err))
         return EXIT_FAILURE
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
     print(f"hydrofrac: stopped at t = {sim.time:g} s ({result.stop_reason or 'end of run'}); "
           f"{sim.n_broken} broken beams; results in {out}")
     _plot(result, out, quiet=args.quiet)
@@ -155,6 +234,8 @@ def cmd_plot(args: argparse.Namespace) -> int:
     run_dir = Path(args.run_dir)
     if not (run_dir / "config.toml").is_file():
         raise UsageError(f"{run_dir}: not a run directory (no config.toml)")
+    if not (run_dir / "history.csv").is_file():
+        raise UsageError(f"{run_dir}: no history.csv to plot (the run recorded nothing yet)")
     os.environ.setdefault("MPLBACKEND", "Agg")
     try:
         from .plotting import plot_run
@@ -162,7 +243,11 @@ def cmd_plot(args: argparse.Namespace) -> int:
         _err(f"plotting unavailable: {err}")
         return EXIT_FAILURE
     out = Path(args.out) if args.out else run_dir
-    for path in plot_run(run_dir, out):
+    _writable_dir(out, "--out")
+    paths = list(plot_run(run_dir, out))
+    if not paths:
+        raise UsageError(f"{run_dir}: nothing to plot (no history rows and no snapshots)")
+    for path in paths:
         print(path)
     return EXIT_OK
 
@@ -179,6 +264,10 @@ def cmd_scenarios(args: argparse.Namespace) -> int:
 
 def cmd_validate(args: argparse.Namespace) -> int:
     cfg = resolve_config(args.file, args.set or [])
+    from .simulation import check_memory
+
+    check_memory(cfg)
+    _warn_endless(cfg)
     try:
         from . import _core
     except ImportError:
@@ -204,6 +293,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--threads", help="worker threads of the core (sets RAYON_NUM_THREADS)")
     r.add_argument("--resume", metavar="DIR", help="continue the run in DIR from its checkpoint.h5")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
+    r.add_argument("--force", action="store_true",
+                   help="write into a non-empty --out directory (overwrites a previous run there)")
     r.set_defaults(func=cmd_run)
     s = sub.add_parser("scenarios", help="list the bundled scenarios")
     s.set_defaults(func=cmd_scenarios)
@@ -230,7 +321,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         _err(str(err))
         return EXIT_USAGE
     except FileNotFoundError as err:
-        _err(f"{err.filename or ''}: {err.strerror or err}")
+        _err(f"{err.filename or ''}: {err.strerror or err}" if err.filename else str(err))
+        return EXIT_USAGE
+    except OSError as err:  # an unwritable or vanished output path
+        _err(f"{err.filename or ''}: {err.strerror or err}" if err.filename else str(err))
         return EXIT_USAGE
     except KeyboardInterrupt:
         print("hydrofrac: interrupted", file=sys.stderr)

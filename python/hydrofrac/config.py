@@ -2,7 +2,8 @@
 
 Field names are those of DESIGN §4 / docs/PYTHON_API_CONTRACT.md; the core keys are passed
 as they are to ``hydrofrac._core.Simulation``. A TOML file may group fields in the tables
-``[rock] [stress] [fluid] [leakoff] [run]`` (which table holds which key does not matter).
+``[rock] [stress] [fluid] [leakoff] [run]``; a key in a table must be in its own table (or at
+the top level).
 """
 from __future__ import annotations
 
@@ -47,8 +48,8 @@ class Config(BaseModel):
     name: str = _f("custom", "Short name of the run (used for the run directory)")
     description: str = _f("", "One-line description of the run")
     # --- tessellation
-    nx: int = _f(25, "Number of lattice cells (polygons) along x (-)", ge=1, le=2000)
-    ny: int = _f(25, "Number of lattice cells (polygons) along y (-)", ge=1, le=2000)
+    nx: int = _f(25, "Number of lattice cells (polygons) along x (-)", ge=2, le=2000)
+    ny: int = _f(25, "Number of lattice cells (polygons) along y (-)", ge=2, le=2000)
     cell: float = _f(4.8, "Side of a lattice cell (m); 25 x 4.8 m = 120 m domain", gt=0)
     seed: int = _f(1, "Seed of the Voronoi sites (-)", ge=0, le=2**63 - 1)
     jitter: float = _f(1.0, "Fraction of the cell over which the Voronoi site is random (-)", ge=0, le=1)
@@ -178,6 +179,10 @@ TABLES: dict[str, tuple[str, ...]] = {
             "stop_at_breakthrough", "record_every", "snapshot_every", "checkpoint_every", "vtk"),
 }
 TABLE_OF = {key: table for table, keys in TABLES.items() for key in keys}
+# Fields that may change when a run is resumed or extended: where it stops and what it writes.
+RESUMABLE_KEYS = ("t_end", "stop_at_equilibrium", "equilibrium_window", "equilibrium_tolerance",
+                  "target_volume", "stop_at_breakthrough", "record_every", "snapshot_every",
+                  "checkpoint_every", "vtk", "description")
 
 
 # ------------------------------------------------------------------ errors
@@ -259,6 +264,9 @@ def flatten_tables(doc: dict[str, Any], source: str = "config") -> dict[str, Any
             for sub, subval in value.items():
                 if isinstance(subval, dict):
                     raise ConfigError(f"{key}.{sub}: nested tables are not allowed", sub)
+                home = TABLE_OF.get(sub)
+                if home is not None and home != key:
+                    raise ConfigError(f"{sub}: belongs in [{home}], not in [{key}]", sub)
                 put(sub, subval, f"[{key}]")
         else:
             put(key, value, "the top level")

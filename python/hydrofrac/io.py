@@ -23,7 +23,7 @@ if TYPE_CHECKING:
 
 from .config import Config, parse_config_text
 
-__all__ = ["Result", "Snapshot", "load_result", "atomic_path", "atomic_write_text",
+__all__ = ["Result", "Snapshot", "load_result", "atomic_path", "atomic_write_text", "HistoryFile",
            "HISTORY_COLUMNS", "EVENT_COLUMNS"]
 
 HISTORY_COLUMNS = ["t", "step", "p", "area", "perimeter", "V", "V_lost", "q_lost", "V_injected",
@@ -43,12 +43,43 @@ def atomic_path(path: PathLike) -> Iterator[Path]:
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     os.close(fd)
     tmp_path = Path(tmp)
+    os.chmod(tmp_path, 0o666 & ~_umask())  # mkstemp makes 0600; a result file honours the umask
     try:
         yield tmp_path
         os.replace(tmp_path, path)
     except BaseException:
         tmp_path.unlink(missing_ok=True)
         raise
+
+
+def _umask() -> int:
+    """The process umask (read by setting it and putting it back)."""
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+class HistoryFile:
+    """``history.csv`` written as the run goes: the rows so far at once (atomically), then
+    each new row appended and flushed, so that a killed run leaves its history on disk."""
+
+    def __init__(self, path: PathLike, rows: list[dict]):
+        import pandas as pd
+
+        self.path = Path(path)
+        frame = pd.DataFrame(rows, columns=HISTORY_COLUMNS) if rows else empty_history()
+        with atomic_path(self.path) as tmp:
+            frame.to_csv(tmp, index=False)
+        self._file = open(self.path, "a", encoding="utf-8", newline="")
+
+    def append(self, row: dict) -> None:
+        import csv
+
+        csv.writer(self._file, lineterminator="\n").writerow([row.get(c, "") for c in HISTORY_COLUMNS])
+        self._file.flush()
+
+    def close(self) -> None:
+        self._file.close()
 
 
 def atomic_write_text(path: PathLike, text: str) -> Path:
@@ -296,19 +327,61 @@ def write_checkpoint(path: PathLike, core_bytes: bytes, config: Config, history_
                 else:
                     hist.create_dataset(col, data=np.array(values, dtype=float))
             write_snapshots(run.create_group("snapshots"), snapshots)
+            f.attrs["digest"] = _digest(f)
     return path
 
 
-def read_checkpoint(path: PathLike) -> tuple[bytes, Config, list[dict], list[Snapshot], dict[str, Any]]:
-    """Inverse of :func:`write_checkpoint`: (core bytes, config, history rows, snapshots, counters)."""
-    import h5py
+def _digest(f: Any) -> str:
+    """SHA-256 over every dataset and attribute of an open HDF5 file (names, dtypes, values),
+    except the ``digest`` attribute itself: a damaged byte anywhere in the data is detected."""
+    import hashlib
 
+    h = hashlib.sha256()
+
+    def attrs(obj: Any) -> None:
+        for key in sorted(obj.attrs.keys()):
+            if key != "digest":
+                h.update(key.encode())
+                h.update(np.asarray(obj.attrs[key]).tobytes() if not isinstance(obj.attrs[key], str)
+                         else obj.attrs[key].encode())
+
+    def visit(name: str, obj: Any) -> None:
+        h.update(name.encode())
+        attrs(obj)
+        if hasattr(obj, "dtype"):
+            data = obj[()]
+            h.update(str(obj.dtype).encode())
+            h.update(b"".join(x if isinstance(x, bytes) else str(x).encode() for x in np.ravel(data))
+                     if data.dtype == object else np.ascontiguousarray(data).tobytes())
+
+    attrs(f)
+    f.visititems(visit)
+    return h.hexdigest()
+
+
+def read_checkpoint(path: PathLike) -> tuple[bytes, Config, list[dict], list[Snapshot], dict[str, Any]]:
+    """Inverse of :func:`write_checkpoint`: (core bytes, config, history rows, snapshots, counters).
+    A damaged, truncated or foreign file raises one-line ValueError naming the path."""
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"{path}: no checkpoint file")
+    try:
+        return _read_checkpoint(path)
+    except (ValueError, FileNotFoundError):
+        raise
+    except Exception as err:  # h5py/HDF5 and shape errors on a damaged file
+        text = " ".join(str(err).split()) or type(err).__name__
+        raise ValueError(f"{path}: damaged or truncated checkpoint ({text[:200]})") from None
+
+
+def _read_checkpoint(path: Path) -> tuple[bytes, Config, list[dict], list[Snapshot], dict[str, Any]]:
+    import h5py
+
     with h5py.File(path, "r") as f:
         if f.attrs.get("format") != CHECKPOINT_FORMAT:
             raise ValueError(f"{path}: not a hydrofrac checkpoint")
+        if "digest" in f.attrs and str(f.attrs["digest"]) != _digest(f):
+            raise ValueError(f"{path}: damaged checkpoint (checksum mismatch)")
         core_bytes = f["core"][()].tobytes()
         config = parse_config_text(str(f.attrs["config"]), f"{path} [config]")
         run = f["run"]
@@ -316,6 +389,8 @@ def read_checkpoint(path: PathLike) -> tuple[bytes, Config, list[dict], list[Sna
         hist = run["history"]
         n = int(hist.attrs["n_rows"])
         cols = {c: hist[c][()] for c in HISTORY_COLUMNS}
+        if any(len(v) != n for v in cols.values()):
+            raise ValueError(f"{path}: damaged checkpoint (history columns of unequal length)")
         rows = []
         for k in range(n):
             row: dict[str, Any] = {}

@@ -18,14 +18,64 @@ from .config import Config, ConfigError
 
 if TYPE_CHECKING:
     import pandas as pd
-from .io import (HISTORY_COLUMNS, Result, Snapshot, empty_history, events_frame, read_checkpoint,
-                 write_checkpoint)
+from .io import (HISTORY_COLUMNS, HistoryFile, Result, Snapshot, empty_history, events_frame,
+                 read_checkpoint, write_checkpoint)
 
-__all__ = ["Simulation", "Result", "Snapshot", "RunInterrupted", "core_module"]
+__all__ = ["Simulation", "Result", "Snapshot", "RunInterrupted", "core_module", "check_memory",
+           "estimate_memory"]
 
 PathLike = Union[str, os.PathLike]
 CHECKPOINT_NAME = "checkpoint.h5"
 _MAX_CHUNK = 100_000  # steps per call to the core while settling or between far targets
+
+
+# Measured peak resident memory per polygon (core state + Python views + one snapshot) at
+# 300 x 300: 3.3 kB; rounded up. Each kept snapshot adds about 0.6 kB per polygon; a leak-off
+# grid node (matrix, Cholesky factor, fields) about 1 kB.
+_BYTES_PER_POLYGON = 4096
+_BYTES_PER_SNAPSHOT_POLYGON = 600
+_BYTES_PER_LEAKOFF_NODE = 1024
+_SNAPSHOTS_IF_ENDLESS = 100  # snapshots counted at most (and for a run without t_end)
+
+
+def estimate_memory(cfg: Config) -> int:
+    """Rough peak memory (bytes) of a run of ``cfg``: polygons, kept snapshots, leak-off grid."""
+    n = cfg.nx * cfg.ny
+    if cfg.snapshot_every is None:
+        snapshots = 1
+    elif cfg.t_end is None:
+        snapshots = _SNAPSHOTS_IF_ENDLESS
+    else:  # a long run's snapshots grow slowly; the first hundred are what must fit up front
+        snapshots = min(int(cfg.t_end / cfg.snapshot_every) + 2, _SNAPSHOTS_IF_ENDLESS)
+    nodes = 0
+    if cfg.leakoff and cfg.fluid_model != "none":
+        x0, y0, x1, y1 = cfg.domain
+        nodes = (int((x1 - x0) / cfg.leakoff_spacing) + 1) * (int((y1 - y0) / cfg.leakoff_spacing) + 1)
+    return n * (_BYTES_PER_POLYGON + snapshots * _BYTES_PER_SNAPSHOT_POLYGON) + nodes * _BYTES_PER_LEAKOFF_NODE
+
+
+def _available_memory() -> Optional[int]:
+    """MemAvailable from /proc/meminfo (bytes), None where unknown."""
+    try:
+        with open("/proc/meminfo", encoding="ascii") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    return None
+
+
+def check_memory(cfg: Config) -> None:
+    """ConfigError naming nx/ny when the run would need more memory than is available."""
+    need, have = estimate_memory(cfg), _available_memory()
+    if have is not None and need > have:
+        gib = 2.0 ** 30
+        raise ConfigError(
+            f"nx/ny: {cfg.nx} x {cfg.ny} polygons would need about {need / gib:.1f} GiB "
+            f"({cfg.nx * cfg.ny} polygons and their snapshots) but only "
+            f"{have / gib:.1f} GiB is available (allowed: fewer polygons, or fewer snapshots: "
+            "larger snapshot_every)", "nx")
 
 
 def core_module() -> Any:
@@ -52,18 +102,47 @@ def _last_t(result: Result) -> float:
 
 @dataclass
 class _RunState:
-    """What a run needs to continue: history rows so far and the next due indices."""
+    """What a run needs to continue: history rows so far and the fluid times (s) at which the
+    next record, snapshot and checkpoint are due (times, not indices, so that a resumed run
+    with a different interval keeps its place)."""
 
     rows: list[dict] = field(default_factory=list)
     snapshots: list[Snapshot] = field(default_factory=list)
-    next_record: int = 0
-    next_snapshot: int = 0
-    next_checkpoint: int = 1
+    next_record_time: float = 0.0
+    next_snapshot_time: float = 0.0
+    next_checkpoint_time: Optional[float] = None
     wall_time: float = 0.0
 
     def counters(self) -> dict[str, Any]:
-        return {"next_record": self.next_record, "next_snapshot": self.next_snapshot,
-                "next_checkpoint": self.next_checkpoint, "wall_time": self.wall_time}
+        return {"next_record_time": self.next_record_time, "next_snapshot_time": self.next_snapshot_time,
+                "next_checkpoint_time": math.nan if self.next_checkpoint_time is None else self.next_checkpoint_time,
+                "wall_time": self.wall_time}
+
+    @classmethod
+    def from_counters(cls, counters: dict[str, Any], cfg: Config, **kw: Any) -> "_RunState":
+        """From a checkpoint's counters; older checkpoints stored indices of the config intervals."""
+        def due(key: str, every: Optional[float], default: float) -> float:
+            if f"{key}_time" in counters:
+                return float(counters[f"{key}_time"])
+            if key in counters and every is not None:
+                return float(counters[key]) * every
+            return default
+
+        ck = due("next_checkpoint", cfg.checkpoint_every, math.nan)
+        return cls(next_record_time=due("next_record", cfg.record_every, 0.0),
+                   next_snapshot_time=due("next_snapshot", cfg.snapshot_every, 0.0),
+                   next_checkpoint_time=None if math.isnan(ck) else ck,
+                   wall_time=float(counters.get("wall_time", 0.0)), **kw)
+
+
+def _positive(name: str, value: Optional[float], optional: bool) -> Optional[float]:
+    """A positive finite interval, or None when ``optional``; else ValueError naming it."""
+    if value is None and optional:
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
+        allowed = "a finite number > 0" + (", or None" if optional else "")
+        raise ConfigError(f"{name}: must be {allowed}, got {value!r}", name)
+    return float(value)
 
 
 def _prop(name: str, doc: str) -> property:
@@ -256,6 +335,21 @@ class Simulation:
                       snapshots=list(self._state.snapshots), stop_reason=self._sim.stop_reason,
                       info=info)
 
+    def update_config(self, **changes: Any) -> None:
+        """Change fields that may change mid-run (t_end, the stop rules, record/snapshot/
+        checkpoint intervals, vtk, description); any other: ConfigError naming it."""
+        from .config import CORE_KEYS, RESUMABLE_KEYS
+
+        fixed = [k for k in changes if k not in RESUMABLE_KEYS]
+        if fixed:
+            raise ConfigError(f"{fixed[0]}: cannot change in a running simulation "
+                              f"(allowed: {', '.join(RESUMABLE_KEYS)})", fixed[0])
+        cfg = self.config.replace(**changes)
+        core = {k: v for k, v in cfg.core_params().items() if k in changes and k in CORE_KEYS}
+        if core:
+            self._sim.update_stop_rules(core)
+        self.config = cfg
+
     # ---------------------------------------------------------------- checkpoints
     def checkpoint(self, path: PathLike) -> Path:
         """Write an HDF5 checkpoint atomically (core state, resolved config, run state)."""
@@ -269,10 +363,12 @@ class Simulation:
         core_bytes, config, rows, snapshots, counters = read_checkpoint(path)
         sim = cls.__new__(cls)
         sim.config = config
-        sim._sim = core_module().Simulation.from_checkpoint_bytes(core_bytes)
-        sim._state = _RunState(rows=rows, snapshots=snapshots,
-                               **{k: counters[k] for k in ("next_record", "next_snapshot",
-                                                           "next_checkpoint", "wall_time")})
+        core = core_module()
+        try:
+            sim._sim = core.Simulation.from_checkpoint_bytes(core_bytes)
+        except (ValueError, core.SimulationError) as err:  # damaged data is bad input
+            raise ValueError(f"{path}: {str(err).splitlines()[0]}") from None
+        sim._state = _RunState.from_counters(counters, config, rows=rows, snapshots=snapshots)
         return sim
 
     # ---------------------------------------------------------------- run loop
@@ -288,11 +384,16 @@ class Simulation:
         a divergence re-raises the core's ``SimulationError`` naming the last good checkpoint.
         """
         cfg = self.config
+        if until is not None and (isinstance(until, bool) or not isinstance(until, (int, float))
+                                  or math.isnan(until)):
+            raise ConfigError(f"until: must be a number or None, got {until!r}", "until")
         loop = _RunLoop(
             self, until=cfg.t_end if until is None else until,
-            record_every=record_every or cfg.record_every,
-            snapshot_every=cfg.snapshot_every if snapshot_every is None else snapshot_every,
-            checkpoint_every=cfg.checkpoint_every if checkpoint_every is None else checkpoint_every,
+            record_every=_positive("record_every", cfg.record_every if record_every is None else record_every, False),
+            snapshot_every=_positive("snapshot_every", cfg.snapshot_every if snapshot_every is None
+                                     else snapshot_every, True),
+            checkpoint_every=_positive("checkpoint_every", cfg.checkpoint_every if checkpoint_every is None
+                                       else checkpoint_every, True),
             out_dir=Path(out_dir) if out_dir is not None else None, progress=progress)
         return loop.run()
 
@@ -316,43 +417,56 @@ class _RunLoop:
         self.checkpoint_path = out_dir / CHECKPOINT_NAME if out_dir is not None else None
         self.eps = 0.5 * self.core.dt
         self.bar = _Progress(self.core, self.until) if progress else None
+        self.history: Optional[HistoryFile] = None
 
-    def _due(self, index: int, every: Optional[float]) -> bool:
-        return every is not None and self.core.time >= index * every - self.eps
+    def _due(self, at: Optional[float], every: Optional[float]) -> bool:
+        return every is not None and at is not None and self.core.time >= at - self.eps
 
-    def _next_index(self, every: float) -> int:
-        return int(math.floor((self.core.time + self.eps) / every)) + 1
+    def _next_time(self, every: float) -> float:
+        return (math.floor((self.core.time + self.eps) / every) + 1) * every
+
+    def _record(self) -> None:
+        """One history row, never twice for the same step (an interrupt between the append and
+        the due-time update must not duplicate it), appended to history.csv at once."""
+        st = self.state
+        if not st.rows or st.rows[-1]["step"] != self.core.step_count:
+            row = self.sim._row()
+            st.rows.append(row)
+            if self.history is not None:
+                self.history.append(row)
 
     def _handle_due(self) -> None:
         st = self.state
         if self.core.phase == "settling":
             return
-        if self._due(st.next_record, self.record_every):
-            st.rows.append(self.sim._row())
-            st.next_record = self._next_index(self.record_every)
-        if self._due(st.next_snapshot, self.snapshot_every):
-            st.snapshots.append(self.sim.snapshot())
-            st.next_snapshot = self._next_index(self.snapshot_every)  # type: ignore[arg-type]
-        if self._due(st.next_checkpoint, self.checkpoint_every):
-            st.next_checkpoint = self._next_index(self.checkpoint_every)  # type: ignore[arg-type]
+        if self._due(st.next_record_time, self.record_every):
+            self._record()
+            st.next_record_time = self._next_time(self.record_every)
+        if self._due(st.next_snapshot_time, self.snapshot_every):
+            if not st.snapshots or abs(st.snapshots[-1].t - self.core.time) > self.eps:
+                st.snapshots.append(self.sim.snapshot())
+            st.next_snapshot_time = self._next_time(self.snapshot_every)  # type: ignore[arg-type]
+        if st.next_checkpoint_time is None and self.checkpoint_every is not None:
+            st.next_checkpoint_time = self._next_time(self.checkpoint_every)
+        if self._due(st.next_checkpoint_time, self.checkpoint_every):
+            st.next_checkpoint_time = self._next_time(self.checkpoint_every)  # type: ignore[arg-type]
             self.sim.checkpoint(self.checkpoint_path)  # type: ignore[arg-type]
 
     def _steps_to_next_target(self) -> int:
         dt, t = self.core.dt, self.core.time
         if self.core.phase == "settling":
             return 1  # the fluid clock starts when settling ends: the first row lands at t = 0
-        targets = [self.until, self.state.next_record * self.record_every]
-        for index, every in ((self.state.next_snapshot, self.snapshot_every),
-                             (self.state.next_checkpoint, self.checkpoint_every)):
-            if every is not None:
-                targets.append(index * every)
+        targets = [self.until, self.state.next_record_time]
+        for at, every in ((self.state.next_snapshot_time, self.snapshot_every),
+                          (self.state.next_checkpoint_time, self.checkpoint_every)):
+            if every is not None and at is not None:
+                targets.append(at)
         return max(1, min(_MAX_CHUNK, round((min(targets) - t) / dt)))
 
     def _finish_records(self) -> None:
         """Final row and snapshot at the end time, unless already taken there."""
         st, t = self.state, self.core.time
-        if not st.rows or abs(st.rows[-1]["t"] - t) > self.eps or st.rows[-1]["step"] != self.core.step_count:
-            st.rows.append(self.sim._row())
+        self._record()
         if not st.snapshots or abs(st.snapshots[-1].t - t) > self.eps:
             st.snapshots.append(self.sim.snapshot())
 
@@ -363,6 +477,8 @@ class _RunLoop:
             from .config import save_config
 
             save_config(self.sim.config, self.out_dir / "config.toml")
+            # history.csv grows row by row, so a killed run keeps its history so far.
+            self.history = HistoryFile(self.out_dir / "history.csv", st.rows)
         error_type = getattr(core_module(), "SimulationError", RuntimeError)
         start = _wall.perf_counter()
         try:
@@ -397,6 +513,8 @@ class _RunLoop:
         finally:
             if self.bar:
                 self.bar.close()
+            if self.history is not None:
+                self.history.close()
         st.wall_time += _wall.perf_counter() - start
         if self.checkpoint_path is not None and self.checkpoint_every is not None:
             self.sim.checkpoint(self.checkpoint_path)
@@ -413,10 +531,14 @@ class _Progress:
         from tqdm.auto import tqdm
 
         self.core = core
-        self.bar = tqdm(total=until if math.isfinite(until) else None, unit="s sim", unit_scale=False,
-                        bar_format="{l_bar}{bar}| {n:.1f}/{total_fmt} s [{elapsed}<{remaining}{postfix}]"
+        start = round(core.time, 9)
+        # initial = where a resumed run stands, so the rate and ETA cover only this session;
+        # 4 significant digits so that a tiny t_end still reads (0.0004/0.0008 s).
+        self.bar = tqdm(total=until if math.isfinite(until) else None, initial=start, unit="s sim",
+                        unit_scale=False,
+                        bar_format="{l_bar}{bar}| {n:.4g}/{total:.4g} s [{elapsed}<{remaining}{postfix}]"
                         if math.isfinite(until) else None, dynamic_ncols=True, leave=True)
-        self.shown, self.steps, self.clock = 0.0, core.step_count, _wall.perf_counter()
+        self.shown, self.steps, self.clock = start, core.step_count, _wall.perf_counter()
 
     def update(self) -> None:
         core, now = self.core, _wall.perf_counter()
