@@ -367,10 +367,10 @@ def read_checkpoint(path: PathLike) -> tuple[bytes, Config, list[dict], list[Sna
         raise FileNotFoundError(f"{path}: no checkpoint file")
     try:
         return _read_checkpoint(path)
-    except (ValueError, FileNotFoundError):
-        raise
-    except Exception as err:  # h5py/HDF5 and shape errors on a damaged file
+    except Exception as err:  # h5py/HDF5, numpy and shape errors on a damaged file
         text = " ".join(str(err).split()) or type(err).__name__
+        if text.startswith(str(path)):  # already ours
+            raise ValueError(text) from None
         raise ValueError(f"{path}: damaged or truncated checkpoint ({text[:200]})") from None
 
 

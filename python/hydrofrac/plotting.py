@@ -195,6 +195,8 @@ def histories(res) -> Figure:
         ax.plot(t, history[column].to_numpy(dtype=float) * scale, color=color, lw=1.2)
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
+        # Plain values: a nearly constant pressure would otherwise read "+1.034e2" offsets.
+        ax.ticklabel_format(axis="y", style="plain", useOffset=False)
     axes[-1].set_xlabel("t (s)")
     label = _run_label(res)
     axes[0].set_title("Fluid pressure, fracture area and perimeter" + (f"\n{label}" if label else ""))
@@ -253,6 +255,7 @@ def injection_pressure(res) -> Figure:
                 va="top", fontsize=11, fontweight="bold", color="0.3")
     ax.set_xlabel("t (s)")
     ax.set_ylabel("pressure (MPa)")
+    ax.ticklabel_format(axis="y", style="plain", useOffset=False)
     ax.set_title("Injection pressure and stages: " + ", ".join(f"{b:.0f} s" for b in st.boundaries))
     ax.legend(loc="lower right")
     ax.grid(alpha=0.3)

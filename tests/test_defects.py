@@ -1,0 +1,380 @@
+"""Regression tests of defects found by a try-out (one test or more per defect)."""
+from __future__ import annotations
+
+import os
+import signal
+import stat
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+import hydrofrac as hf
+from hydrofrac.config import ConfigError
+
+from conftest import cli_env
+
+shapely = pytest.importorskip("shapely")
+from shapely.geometry import Polygon, box  # noqa: E402
+from shapely.ops import unary_union  # noqa: E402
+
+
+def _stressed(**kw):
+    base = dict(nx=5, ny=5, sigma_x=20e6, sigma_y=10e6, stress_ramp_time=0.01, settle_max_time=0.01,
+                fluid_model="column", p0=30e6, snapshot_every=None, checkpoint_every=None,
+                record_every=0.001)
+    base.update(kw)
+    return hf.Config().replace(**base)
+
+
+# ---------------------------------------------------------------- 1: checkpoint while settling
+def test_checkpoint_taken_while_settling_restores_and_continues_bitwise(real_core, tmp_path):
+    sim = hf.Simulation(_stressed())
+    sim.step(20)
+    assert sim.phase == "settling"
+    sim.checkpoint(tmp_path / "ck.h5")
+    back = hf.Simulation.restore(tmp_path / "ck.h5")
+    while sim.phase == "settling":
+        sim.step(50)
+    sim.step(25)
+    back.step(sim.step_count - back.step_count)
+    assert back.phase == "running"
+    np.testing.assert_array_equal(back.positions, sim.positions)
+    assert back.fracture_area == sim.fracture_area
+
+
+# ---------------------------------------------------------------- 2: the fluid area
+def _clusters(n, beams, keep_together):
+    """Union-find of the polygons over the beams in ``keep_together``."""
+    parent = list(range(n))
+
+    def find(a):
+        while parent[a] != a:
+            parent[a] = parent[parent[a]]
+            a = parent[a]
+        return a
+
+    for i, j, k in zip(beams["i"], beams["j"], keep_together):
+        if k:
+            parent[find(int(i))] = find(int(j))
+    return [find(a) for a in range(n)]
+
+
+def _wet_beams(sim, beams):
+    wet = {tuple(np.round(np.r_[s[:2] + s[2:]] / 2, 9)) for s in np.asarray(sim.wet_sides()).reshape(-1, 4)}
+    sides = np.asarray(beams["side"]).reshape(-1, 4)
+    mids = np.round((sides[:, :2] + sides[:, 2:]) / 2, 9)
+    return np.array([tuple(m) in wet for m in mids])
+
+
+@pytest.mark.parametrize("seed", range(18))
+def test_fluid_area_matches_the_void_of_the_rock_for_random_broken_sets(real_core, seed):
+    """Random cuts (fragments and islands included), then every rock cluster (polygons joined
+    by intact or dry beams) moved rigidly at random — gaps and overlaps across the cracks. The
+    walk's area must equal shapely's: domain minus the union of the present polygons."""
+    rng = np.random.default_rng(seed)
+    cfg = hf.Config().replace(nx=9, ny=9, fluid_model="constant", p0=1e6, snapshot_every=None,
+                              checkpoint_every=None, seed=seed + 1)
+    sim = hf.Simulation(cfg)
+    x1, y1 = cfg.domain[2], cfg.domain[3]
+    c = np.array([x1, y1]) / 2
+    for _ in range(rng.integers(3, 12)):
+        a = c + rng.normal(0, 0.25 * x1, 2)
+        sim.cut(*a, *(a + rng.normal(0, 0.2 * x1, 2)))
+    # A ring around a random polygon: an island floating in the fluid.
+    ring = c + rng.normal(0, 3, 2)
+    pts = [ring + 6 * np.array([np.cos(t), np.sin(t)]) for t in np.linspace(0, 2 * np.pi, 9)]
+    for p, q in zip(pts[:-1], pts[1:]):
+        sim.cut(*p, *q)
+    sim.cut(*c, *ring)
+    if sim.core.breakthrough:
+        pytest.skip("fluid reached the domain edge (treated like a crack tip there)")
+    beams = sim.beams()
+    intact = np.asarray(beams["intact"], dtype=bool)
+    wet = _wet_beams(sim, beams)
+    active = np.asarray(sim.active, dtype=bool)
+    owner = _clusters(sim.n_polygons, beams, intact | ~wet)
+    pos = np.array(sim.positions)
+    on_border = set()
+    for i, poly in enumerate(sim.polygons() and [sim.polygon(k) for k in range(sim.n_polygons)]):
+        p = np.asarray(poly)
+        if np.any(np.isclose(p, 0.0)) or np.any(np.isclose(p[:, 0], x1)) or np.any(np.isclose(p[:, 1], y1)):
+            on_border.add(owner[i])
+    for root in set(owner) - on_border:  # the border clusters stay: no gap at the domain edge
+        members = [i for i in range(sim.n_polygons) if owner[i] == root and active[i]]
+        if not members:
+            continue
+        centre = pos[members, :2].mean(axis=0)
+        # small moves, and moves that push fragments well into their neighbours and the wall
+        theta, shift = rng.normal(0, 0.01), rng.normal(0, [0.05, 0.5, 1.5][seed % 3], 2)
+        rot = np.array([[np.cos(theta), -np.sin(theta)], [np.sin(theta), np.cos(theta)]])
+        for i in members:
+            pos[i, :2] = centre + rot @ (pos[i, :2] - centre) + shift
+            pos[i, 2] += theta
+    sim.positions = pos
+    sim.cut(-1e3, -1e3, -1e3, -1e3)  # cuts nothing; re-measures the fluid region
+    assert sim.core.open_fluid_loops == 0
+    polys = [Polygon(np.asarray(p)) for p in sim.polygons()]
+    void = box(*cfg.domain).difference(unary_union(polys)).area
+    overlap = sum(p.area for p in polys) - unary_union(polys).area
+    assert sim.fracture_area == pytest.approx(void, rel=1e-6, abs=1e-6), (overlap, sim.fracture_area, void)
+    assert sim.fracture_area > 0
+    if seed % 3 == 2:
+        assert overlap > 0.1  # the case the plain shoelace sum got wrong is exercised
+
+
+# ---------------------------------------------------------------- 3: damaged checkpoints
+def _checkpoint_file(tmp_path):
+    sim = hf.Simulation(_stressed(record_every=0.002))
+    sim.run(until=0.005)
+    return sim.checkpoint(tmp_path / "good.h5")
+
+
+def test_damaged_checkpoint_files_give_a_clear_error(real_core, tmp_path):
+    """1000 flips and cuts of a real checkpoint: each is refused with one-line ValueError, or
+    (a byte HDF5 does not use: padding, free space) restores exactly the undamaged state;
+    never a crash, another exception type or a silently different state."""
+    good = _checkpoint_file(tmp_path).read_bytes()
+    reference = hf.Simulation.restore(tmp_path / "good.h5")
+    good_core, good_rows = bytes(reference.core.checkpoint_bytes()), reference._state.rows
+    rng = np.random.default_rng(5)
+    bad = tmp_path / "bad.h5"
+    refused = 0
+    for case in range(1000):
+        data = bytearray(good)
+        if case % 4 == 0:
+            data = data[: int(rng.integers(0, len(data)))]
+        else:
+            at = int(rng.integers(0, len(data)))
+            data[at] ^= 1 << int(rng.integers(0, 8))
+        bad.write_bytes(bytes(data))
+        try:
+            back = hf.Simulation.restore(bad)
+        except ValueError as err:
+            assert "\n" not in str(err) and str(bad) in str(err)
+            refused += 1
+            continue
+        assert bytes(back.core.checkpoint_bytes()) == good_core and back._state.rows == good_rows, case
+    assert refused > 500, refused
+
+
+@pytest.mark.parametrize("size", [0, 1000])
+def test_truncated_checkpoint_on_resume_is_one_line(real_core, tmp_path, size):
+    run = tmp_path / "d"
+    assert subprocess.run([sys.executable, "-m", "hydrofrac.cli", "run", "quick", "--out", str(run),
+                           "--quiet", "--set", "t_end=0.02"], env=cli_env(), capture_output=True).returncode == 0
+    with open(run / "checkpoint.h5", "r+b") as f:
+        f.truncate(size)
+    proc = subprocess.run([sys.executable, "-m", "hydrofrac.cli", "run", "--resume", str(run), "--quiet"],
+                          env=cli_env(), capture_output=True, text=True)
+    assert proc.returncode == 2
+    assert proc.stderr.count("\n") == 1 and "checkpoint" in proc.stderr and "Traceback" not in proc.stderr
+
+
+# ---------------------------------------------------------------- 4, 9, 15: output directories
+@pytest.mark.parametrize("args", [("run", "quick", "--out", "/dev/null/x"), ("plot", "RUN", "--out", "/dev/null/x")])
+def test_unwritable_out_is_one_line_exit_2(real_core, cli, tmp_path, args):
+    run = tmp_path / "run"
+    assert cli("run", "quick", "--out", run, "--quiet", "--set", "t_end=0.02", "--set", "vtk=false")[0] == 0
+    code, _, err = cli(*[str(run) if a == "RUN" else a for a in args])
+    assert code == 2 and err.count("\n") == 1 and "/dev/null/x" in err
+
+
+def test_plot_of_a_directory_without_history_is_an_error(cli, tmp_path):
+    (tmp_path / "config.toml").write_text(hf.Config().to_toml())
+    code, _, err = cli("plot", tmp_path)
+    assert code == 2 and "history" in err
+
+
+def test_a_foreign_non_empty_out_directory_is_refused_unless_forced(real_core, cli, tmp_path):
+    (tmp_path / "thesis.tex").write_text("mine")
+    code, _, err = cli("run", "quick", "--out", tmp_path, "--quiet", "--set", "t_end=0.02")
+    assert code == 2 and str(tmp_path) in err and "--force" in err
+    assert cli("run", "quick", "--out", tmp_path, "--quiet", "--set", "t_end=0.02", "--force")[0] == 0
+    assert (tmp_path / "thesis.tex").read_text() == "mine"
+
+
+# ---------------------------------------------------------------- 5, 6: sizes
+def test_a_single_polygon_is_refused_naming_nx(cli):
+    code, _, err = cli("validate", "quick", "--set", "nx=1", "--set", "ny=1")
+    assert code == 2 and err.startswith("hydrofrac: error: nx:") and ">= 2" in err
+
+
+def test_too_many_polygons_for_the_memory_are_refused_up_front(cli, monkeypatch):
+    import hydrofrac.simulation as simulation
+
+    monkeypatch.setattr(simulation, "_available_memory", lambda: 8 * 2**30)
+    code, _, err = cli("validate", "quick", "--set", "nx=2000", "--set", "ny=2000")
+    assert code == 2 and "nx/ny" in err and "GiB" in err and "8.0 GiB is available" in err
+    assert simulation.estimate_memory(hf.Config().replace(nx=25, ny=25)) < 2**30
+
+
+# ---------------------------------------------------------------- 7: SIGTERM
+def test_sigterm_writes_a_checkpoint_and_the_history(real_core, tmp_path):
+    out = tmp_path / "run"
+    proc = subprocess.Popen([sys.executable, "-m", "hydrofrac.cli", "run", "quick", "--out", str(out),
+                             "--quiet", "--set", "t_end=1e6", "--set", "stop_at_breakthrough=false",
+                             "--set", "checkpoint_every=1e5"],
+                            env=cli_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 120
+    while time.time() < deadline and proc.poll() is None:
+        hist = out / "history.csv"
+        if hist.is_file() and len(hist.read_text().splitlines()) > 3:
+            break
+        time.sleep(0.1)
+    rows_while_running = len((out / "history.csv").read_text().splitlines()) - 1
+    assert rows_while_running >= 3  # flushed as the run goes
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 143, err
+    assert "terminated" in err and "--resume" in err
+    sim = hf.Simulation.restore(out / "checkpoint.h5")
+    assert sim.time > 0
+    history = hf.load_result(out).history
+    assert len(history) >= rows_while_running and history["step"].is_unique
+
+
+# ---------------------------------------------------------------- 8: progress bar
+def test_progress_shows_significant_digits_and_starts_where_a_resume_stands(real_core, capsys):
+    from hydrofrac.simulation import _Progress
+
+    sim = hf.Simulation(hf.Config().replace(nx=4, ny=4, fluid_model="column", t_end=0.0008,
+                                            record_every=0.0002, snapshot_every=None))
+    sim.run(progress=True)
+    err = capsys.readouterr().err
+    assert "0.0008/0.0008 s" in err and "0.0/0.0008" not in err
+    bar = _Progress(sim.core, 0.0016)
+    assert bar.bar.n == pytest.approx(sim.time)
+    bar.close()
+
+
+# ---------------------------------------------------------------- 10: permissions
+def test_result_files_honour_the_umask(real_core, tmp_path):
+    old = os.umask(0o027)
+    try:
+        sim = hf.Simulation(hf.Config().replace(nx=4, ny=4, fluid_model="column", t_end=0.001,
+                                                record_every=0.0005, snapshot_every=None, vtk=False))
+        sim.run(out_dir=tmp_path, checkpoint_every=0.001)
+    finally:
+        os.umask(old)
+    for name in ("config.toml", "history.csv", "summary.json", "checkpoint.h5", "snapshots.h5"):
+        assert stat.S_IMODE((tmp_path / name).stat().st_mode) == 0o640, name
+
+
+# ---------------------------------------------------------------- 11: resume changes
+def test_resume_extends_a_finished_run_and_refuses_fixed_keys(real_core, cli, tmp_path):
+    run = tmp_path / "run"
+    assert cli("run", "quick", "--out", run, "--quiet", "--set", "t_end=0.02", "--set", "vtk=false")[0] == 0
+    code, _, err = cli("run", "--resume", run, "--quiet", "--set", "p0=1e6")
+    assert code == 2 and "p0" in err and "t_end" in err
+    code, out, _ = cli("run", "--resume", run, "--quiet", "--set", "t_end=0.04")
+    assert code == 0 and "t_end" in out
+    history = hf.load_result(run).history
+    assert history["t"].iloc[-1] == pytest.approx(0.04) and history["step"].is_unique
+    assert hf.Simulation.restore(run / "checkpoint.h5").config.t_end == 0.04
+    text = (run / "config.toml").read_text().replace("seed = 1", "seed = 7")
+    (run / "config.toml").write_text(text)
+    code, _, err = cli("run", "--resume", run, "--quiet", "--set", "t_end=0.05")
+    assert code == 2 and "seed" in err and "config.toml" in err
+    assert "seed = 7" in (run / "config.toml").read_text()  # not overwritten
+
+
+# ---------------------------------------------------------------- 12: TOML tables, endless runs
+def test_a_run_with_no_stop_rule_is_warned_about(cli):
+    code, _, err = cli("validate", "quick", "--set", "t_end=inf")
+    assert code == 0 and "warning: t_end" in err
+
+
+# ---------------------------------------------------------------- 13, 16: the run loop
+@pytest.mark.parametrize("value", [0, -1, -0.5, float("nan")])
+def test_record_every_must_be_positive(real_core, value):
+    sim = hf.Simulation(hf.Config().replace(nx=4, ny=4, fluid_model="column", t_end=0.001))
+    with pytest.raises(ValueError) as info:
+        sim.run(record_every=value)
+    assert getattr(info.value, "field", None) == "record_every"
+
+
+def test_resume_with_another_record_interval_keeps_its_place(real_core, tmp_path):
+    cfg = hf.Config().replace(nx=4, ny=4, fluid_model="column", t_end=0.004, record_every=0.001,
+                              snapshot_every=None)
+    sim = hf.Simulation(cfg)
+    sim.run(until=0.002)
+    sim.checkpoint(tmp_path / "ck.h5")
+    back = hf.Simulation.restore(tmp_path / "ck.h5")
+    res = back.run(record_every=0.0005)
+    t = res.history["t"].to_numpy()
+    assert res.history["step"].is_unique
+    # the record due at 0.003 (old interval) stays due; the new interval applies after it
+    np.testing.assert_allclose(t, [0, 0.001, 0.002, 0.003, 0.0035, 0.004], atol=1e-9)
+
+
+# ---------------------------------------------------------------- poisoned handle
+def test_a_failed_handle_refuses_checkpoint_cut_and_setters(real_core):
+    sim = hf.Simulation(hf.Config().replace(nx=4, ny=4, fluid_model="column", t_end=1.0))
+    vel = np.array(sim.velocities)
+    vel[0, 0] = 1e9  # moves far more than a polygon per step: divergence
+    sim.velocities = vel
+    with pytest.raises(real_core.SimulationError):
+        sim.step(5)
+    for action in (lambda: sim.core.checkpoint_bytes(), lambda: sim.cut(0, 0, 1, 1),
+                   lambda: sim.set_fixed(0), lambda: sim.set_external_load(0, 1, 1),
+                   lambda: setattr(sim, "positions", np.asarray(sim.positions))):
+        with pytest.raises(real_core.SimulationError, match="previous step failed"):
+            action()
+
+
+# ---------------------------------------------------------------- property tests
+hypothesis = pytest.importorskip("hypothesis")
+from hypothesis import HealthCheck, given, settings, strategies as st  # noqa: E402
+
+
+@st.composite
+def _convex(draw):
+    n = draw(st.integers(3, 8))
+    cx, cy = draw(st.floats(-5, 5)), draw(st.floats(-5, 5))
+    r = draw(st.floats(0.2, 3))
+    angles = np.sort(np.array(draw(st.lists(st.floats(0, 2 * np.pi - 1e-3), min_size=n, max_size=n, unique=True))))
+    return np.c_[cx + r * np.cos(angles), cy + r * np.sin(angles)]
+
+
+@settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(_convex(), _convex())
+def test_overlap_of_convex_pairs_is_symmetric_and_bounded(real_core, a, b):
+    pa, pb = Polygon(a), Polygon(b)
+    if not (pa.is_valid and pb.is_valid) or pa.area < 1e-6 or pb.area < 1e-6:
+        return
+    ab, ba = hf.geometry.overlap(a, b), hf.geometry.overlap(b, a)
+    area_ab = ab.area if ab is not None else 0.0
+    area_ba = ba.area if ba is not None else 0.0
+    assert area_ab == pytest.approx(area_ba, rel=1e-9, abs=1e-12)
+    assert area_ab <= min(pa.area, pb.area) * (1 + 1e-9)
+    assert area_ab == pytest.approx(pa.intersection(pb).area, rel=1e-6, abs=1e-9)
+
+
+_FIELDS = st.fixed_dictionaries({
+    "nx": st.integers(-1, 5), "ny": st.integers(-1, 5), "jitter": st.floats(-0.5, 1.5),
+    "damping": st.floats(-1e5, 1e9), "threshold_tensile": st.floats(-0.1, 1.2),
+    "sigma_x": st.floats(-1e6, 5e7), "p0": st.floats(-1e6, 1e8),
+    "fluid_model": st.sampled_from(["none", "constant", "column", "injection", "bogus"]),
+    "dt": st.floats(1e-7, 2e-4), "stress_ramp_time": st.floats(0, 0.005), "settle_max_time": st.floats(0, 0.005),
+})
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(_FIELDS)
+def test_random_configs_are_refused_by_field_or_run_finite(real_core, fields):
+    try:
+        cfg = hf.Config().replace(snapshot_every=None, checkpoint_every=None, **fields)
+        sim = hf.Simulation(cfg)
+    except ValueError as err:
+        assert getattr(err, "field", None) in set(fields) | {"dt"}, err
+        assert "\n" not in str(err)
+        return
+    try:
+        sim.step(200)
+    except real_core.SimulationError as err:  # a divergence is reported, never NaN carried on
+        assert "diverged" in str(err)
+        return
+    assert np.isfinite(sim.positions).all() and np.isfinite(sim.pressure) and np.isfinite(sim.fracture_area)
