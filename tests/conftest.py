@@ -165,6 +165,18 @@ class FakeSimulation:
     def checkpoint_bytes(self) -> bytes:
         return pickle.dumps(self.__dict__)
 
+    def update_stop_rules(self, changes: dict) -> None:
+        allowed = {"t_end", "stop_at_equilibrium", "equilibrium_window", "equilibrium_tolerance",
+                   "target_volume", "stop_at_breakthrough"}
+        for key in changes:
+            if key not in allowed:
+                raise ValueError(f"{key}: cannot change in a running simulation")
+        self._p.update(changes)
+        if self._stop == "t_end" and "t_end" in changes:
+            self._stop = None
+
+    open_fluid_loops = property(lambda s: 0)
+
     @staticmethod
     def from_checkpoint_bytes(data: bytes) -> "FakeSimulation":
         sim = FakeSimulation.__new__(FakeSimulation)

@@ -237,14 +237,17 @@ def test_sigterm_writes_a_checkpoint_and_the_history(real_core, tmp_path):
 
 
 # ---------------------------------------------------------------- 8: progress bar
-def test_progress_shows_significant_digits_and_starts_where_a_resume_stands(real_core, capsys):
+def test_progress_shows_significant_digits_and_starts_where_a_resume_stands(real_core, capsys, monkeypatch):
     from hydrofrac.simulation import _Progress
 
+    monkeypatch.setenv("COLUMNS", "64")
     sim = hf.Simulation(hf.Config().replace(nx=4, ny=4, fluid_model="column", t_end=0.0008,
                                             record_every=0.0002, snapshot_every=None))
     sim.run(progress=True)
     err = capsys.readouterr().err
     assert "0.0008/0.0008 s" in err and "0.0/0.0008" not in err
+    lines = [line for line in err.replace("\r", "\n").splitlines() if line.strip()]
+    assert lines and max(len(line) for line in lines) <= 64  # never wraps (a wrapped line shows twice)
     bar = _Progress(sim.core, 0.0016)
     assert bar.bar.n == pytest.approx(sim.time)
     bar.close()

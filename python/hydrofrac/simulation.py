@@ -524,6 +524,15 @@ class _RunLoop:
         return result
 
 
+def _bar_width() -> int:
+    """Columns for the bar: a few less than the terminal, since tqdm can overshoot its width
+    by a character or two, and a line that wraps is printed again on every refresh (the final
+    line then shows twice)."""
+    import shutil
+
+    return max(30, shutil.get_terminal_size((100, 24)).columns - 4)
+
+
 class _Progress:
     """tqdm bar over simulated time: rate, ETA, pressure (MPa), broken beams, steps/s."""
 
@@ -537,7 +546,7 @@ class _Progress:
         self.bar = tqdm(total=until if math.isfinite(until) else None, initial=start, unit="s sim",
                         unit_scale=False,
                         bar_format="{l_bar}{bar}| {n:.4g}/{total:.4g} s [{elapsed}<{remaining}{postfix}]"
-                        if math.isfinite(until) else None, dynamic_ncols=True, leave=True)
+                        if math.isfinite(until) else None, ncols=_bar_width(), leave=True)
         self.shown, self.steps, self.clock = start, core.step_count, _wall.perf_counter()
 
     def update(self) -> None:

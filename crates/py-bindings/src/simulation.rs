@@ -492,6 +492,45 @@ impl PySimulation {
         Ok(PySimulation { sim, failed: None })
     }
 
+    /// Changes the stop rules of a run (t_end, the equilibrium rule, target_volume,
+    /// stop_at_breakthrough), e.g. to extend a finished run; any other key is refused. A run
+    /// stopped by a rule that changed is running again (the rules are applied at the next step).
+    fn update_stop_rules(&mut self, changes: &Bound<'_, PyDict>) -> PyResult<()> {
+        use dem_core::pipeline::StopReason;
+        const ALLOWED: [&str; 6] =
+            ["t_end", "stop_at_equilibrium", "equilibrium_window", "equilibrium_tolerance", "target_volume", "stop_at_breakthrough"];
+        self.check_usable()?;
+        let mut params = self.sim.params().clone();
+        let mut keys = Vec::new();
+        for (k, v) in changes.iter() {
+            let key: String = k.extract()?;
+            if !ALLOWED.contains(&key.as_str()) {
+                return Err(PyValueError::new_err(format!(
+                    "{key}: cannot change in a running simulation (allowed: {})",
+                    ALLOWED.join(", ")
+                )));
+            }
+            params.set(&key, &super::to_value(&key, &v)?).map_err(super::to_py_err)?;
+            keys.push(key);
+        }
+        params.validate().map_err(super::to_py_err)?;
+        self.sim.model.params = params;
+        let st = &mut self.sim.state;
+        let reopened = match st.stop_reason {
+            Some(StopReason::EndTime) => keys.iter().any(|k| k == "t_end"),
+            Some(StopReason::Equilibrium) => keys.iter().any(|k| k.starts_with("equilibrium") || k == "stop_at_equilibrium"),
+            Some(StopReason::TargetVolume) => keys.iter().any(|k| k == "target_volume"),
+            Some(StopReason::Breakthrough) => keys.iter().any(|k| k == "stop_at_breakthrough"),
+            None => false,
+        };
+        if reopened {
+            st.phase = Phase::Running;
+            st.stop_reason = None;
+            st.equilibrium_samples.clear();
+        }
+        Ok(())
+    }
+
     /// The parameters as a dict (core names).
     fn params<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);

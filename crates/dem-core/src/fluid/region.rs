@@ -237,9 +237,21 @@ pub fn fluid_area(loops: &[Vec<Vec2>]) -> f64 {
         order.clear();
         order.extend(active.iter().map(|&i| (y_at(&segs[i], x0), y_at(&segs[i], x1), i)));
         order.sort_by(|p, q| p.0.total_cmp(&q.0).then(p.1.total_cmp(&q.1)));
+        if order.windows(2).all(|w| w[1].1 >= w[0].1) {
+            // No crossing: the left order holds across the slab.
+            let mid = 0.5 * (x0 + x1);
+            let mut winding = 0.0;
+            for k in 0..order.len() - 1 {
+                winding += segs[order[k].2][4];
+                if winding < -0.5 {
+                    area += (x1 - x0) * (y_at(&segs[order[k + 1].2], mid) - y_at(&segs[order[k].2], mid));
+                }
+            }
+            continue;
+        }
         cuts.clear();
         cuts.push(x0);
-        if order.windows(2).any(|w| w[1].1 < w[0].1) {
+        {
             for (p, u) in order.iter().enumerate() {
                 for v in &order[p + 1..] {
                     let (d0, d1) = (u.0 - v.0, u.1 - v.1);
