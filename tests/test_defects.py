@@ -12,8 +12,6 @@ import numpy as np
 import pytest
 
 import hydrofrac as hf
-from hydrofrac.config import ConfigError
-
 from conftest import cli_env
 
 shapely = pytest.importorskip("shapely")
@@ -98,8 +96,8 @@ def test_fluid_area_matches_the_void_of_the_rock_for_random_broken_sets(real_cor
     owner = _clusters(sim.n_polygons, beams, intact | ~wet)
     pos = np.array(sim.positions)
     on_border = set()
-    for i, poly in enumerate(sim.polygons() and [sim.polygon(k) for k in range(sim.n_polygons)]):
-        p = np.asarray(poly)
+    for i in range(sim.n_polygons):
+        p = np.asarray(sim.polygon(i))
         if np.any(np.isclose(p, 0.0)) or np.any(np.isclose(p[:, 0], x1)) or np.any(np.isclose(p[:, 1], y1)):
             on_border.add(owner[i])
     for root in set(owner) - on_border:  # the border clusters stay: no gap at the domain edge
@@ -381,3 +379,27 @@ def test_random_configs_are_refused_by_field_or_run_finite(real_core, fields):
         assert "diverged" in str(err)
         return
     assert np.isfinite(sim.positions).all() and np.isfinite(sim.pressure) and np.isfinite(sim.fracture_area)
+
+
+# ---------------------------------------------------------------- 14: pressure ticks
+def test_pressure_axes_show_plain_mpa_without_an_offset():
+    """A column run near p0 = 103.4 MPa with tiny changes: the ticks read 103.4x, not '+1.034e2'."""
+    import pandas as pd
+    from types import SimpleNamespace
+
+    from hydrofrac import plotting
+
+    t = np.linspace(0, 10, 50)
+    p = 103.4e6 + 2e3 * np.sin(t)
+    history = pd.DataFrame({"t": t, "step": np.arange(50), "p": p, "area": 20 + 1e-4 * t, "perimeter": 30 + 0 * t,
+                            "V": 0 * t, "V_lost": 0 * t, "q_lost": 0 * t, "V_injected": 0 * t,
+                            "n_broken": np.zeros(50, int), "kinetic_energy": 0 * t, "elastic_energy": 0 * t,
+                            "phase": "running"})
+    res = SimpleNamespace(config=SimpleNamespace(name="c", fluid_model="column", sigma_x=0.0, sigma_y=0.0),
+                          history=history, events=pd.DataFrame(), snapshots=[], stop_reason="t_end")
+    fig = plotting.histories(res)
+    fig.canvas.draw()
+    for ax in fig.axes:
+        assert ax.yaxis.get_offset_text().get_text() == "", ax.get_ylabel()
+    labels = [lab.get_text() for lab in fig.axes[0].get_yticklabels() if lab.get_text()]
+    assert labels and all(float(lab.replace("\u2212", "-")) > 100 for lab in labels), labels

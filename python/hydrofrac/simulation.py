@@ -172,6 +172,8 @@ class Simulation:
 
     def __init__(self, cfg: Optional[Config] = None, polygons: Optional[list] = None):
         self.config = cfg if cfg is not None else Config()
+        if polygons is None:
+            check_memory(self.config)
         core = core_module()
         if polygons is not None:
             polygons = [np.ascontiguousarray(p, dtype=np.float64).reshape(-1, 2) for p in polygons]
