@@ -403,3 +403,19 @@ def test_pressure_axes_show_plain_mpa_without_an_offset():
         assert ax.yaxis.get_offset_text().get_text() == "", ax.get_ylabel()
     labels = [lab.get_text() for lab in fig.axes[0].get_yticklabels() if lab.get_text()]
     assert labels and all(float(lab.replace("\u2212", "-")) > 100 for lab in labels), labels
+
+
+# ---------------------------------------------------------------- the fake core follows _core.pyi
+def test_the_fake_core_only_offers_what_the_real_core_declares():
+    """tests/conftest.py's FakeSimulation stands in for the run loop's use of the core: every
+    member it has must exist in _core.pyi (so a renamed or removed core method breaks here)."""
+    import ast
+    from pathlib import Path
+
+    import conftest
+
+    pyi = ast.parse((Path(hf.__file__).parent / "_core.pyi").read_text())
+    declared = {n.name for c in pyi.body if isinstance(c, ast.ClassDef) and c.name == "Simulation"
+                for n in c.body if isinstance(n, ast.FunctionDef)}
+    fake = {name for name in vars(conftest.FakeSimulation) if not name.startswith("_")} - {"controls"}
+    assert fake and fake <= declared, sorted(fake - declared)
