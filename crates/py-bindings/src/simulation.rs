@@ -21,6 +21,17 @@ pub struct PySimulation {
 }
 
 impl PySimulation {
+    /// Refuses to act on a state that a failed step left part-way (stepping, checkpointing,
+    /// cutting, assigning): only a restore gives a usable state again.
+    fn check_usable(&self) -> PyResult<()> {
+        match &self.failed {
+            Some(why) => Err(SimulationError::new_err(format!(
+                "a previous step failed ({why}); the state is not usable: restore a checkpoint"
+            ))),
+            None => Ok(()),
+        }
+    }
+
     fn check_index(&self, i: i64) -> PyResult<usize> {
         let n = self.sim.model.bodies.len() as i64;
         if (0..n).contains(&i) {
@@ -45,6 +56,7 @@ impl PySimulation {
     }
 
     fn assign_state(&mut self, value: PyReadonlyArray2<'_, f64>, velocities: bool) -> PyResult<()> {
+        self.check_usable()?;
         let a = value.as_array();
         let n = self.sim.model.bodies.len();
         let what = if velocities { "velocities" } else { "positions" };
@@ -114,11 +126,7 @@ impl PySimulation {
         if until.is_some_and(|t| t.is_nan()) {
             return Err(PyValueError::new_err("until: must be a number or None, got nan"));
         }
-        if let Some(why) = &self.failed {
-            return Err(SimulationError::new_err(format!(
-                "a previous step failed ({why}); the state is not usable: restore a checkpoint"
-            )));
-        }
+        self.check_usable()?;
         let mut done = 0u64;
         let total = n as u64;
         while done < total {
@@ -152,6 +160,15 @@ impl PySimulation {
                 }
             };
             done += did;
+            if self.sim.region.open_loops > 0 {
+                // The area of an unclosed walk means nothing: stop rather than run on it.
+                let why = format!(
+                    "fluid region: {} boundary walk(s) do not close (broken side topology); the fracture area is not defined",
+                    self.sim.region.open_loops
+                );
+                self.failed = Some(why.clone());
+                return Err(SimulationError::new_err(why));
+            }
             if early || self.sim.state.phase == Phase::Stopped {
                 break;
             }
@@ -364,6 +381,11 @@ impl PySimulation {
     fn n_wet_sides(&self) -> usize {
         self.sim.region.boundary_half_edges(&self.sim.model.topology, &self.sim.model.bodies).count()
     }
+    /// Fluid-boundary walks that did not close (0 unless the topology is broken).
+    #[getter]
+    fn open_fluid_loops(&self) -> usize {
+        self.sim.region.open_loops
+    }
 
     /// (M, 2) closed walk of the main fluid loop.
     fn fracture_boundary<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
@@ -450,6 +472,7 @@ impl PySimulation {
 
     /// Clamp polygon i (it no longer moves).
     fn set_fixed(&mut self, i: i64, fixed: bool) -> PyResult<()> {
+        self.check_usable()?;
         let i = self.check_index(i)?;
         let b = &mut self.sim.model.bodies;
         b.fixed[i] = fixed;
@@ -460,6 +483,7 @@ impl PySimulation {
 
     /// A constant external force (N) and torque (N m) on polygon i.
     fn set_external_load(&mut self, i: i64, fx: f64, fy: f64, torque: f64) -> PyResult<()> {
+        self.check_usable()?;
         let i = self.check_index(i)?;
         if !(fx.is_finite() && fy.is_finite() && torque.is_finite()) {
             return Err(PyValueError::new_err("load: must be finite"));
@@ -474,6 +498,7 @@ impl PySimulation {
     /// Pre-cut a crack along the segment (x0, y0)-(x1, y1): every intact beam whose side
     /// crosses it is removed (not logged as a break); the fluid enters where it touches.
     fn cut(&mut self, x0: f64, y0: f64, x1: f64, y1: f64) -> PyResult<usize> {
+        self.check_usable()?;
         if ![x0, y0, x1, y1].iter().all(|v| v.is_finite()) {
             return Err(PyValueError::new_err("cut: segment coordinates must be finite"));
         }
@@ -481,14 +506,54 @@ impl PySimulation {
         Ok(self.sim.cut(v(x0, y0), v(x1, y1)))
     }
 
-    fn checkpoint_bytes<'py>(&self, py: Python<'py>) -> Bound<'py, PyBytes> {
-        PyBytes::new(py, &self.sim.checkpoint())
+    fn checkpoint_bytes<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyBytes>> {
+        self.check_usable()?;
+        Ok(PyBytes::new(py, &self.sim.checkpoint()))
     }
 
     #[staticmethod]
     fn from_checkpoint_bytes(py: Python<'_>, data: &[u8]) -> PyResult<Self> {
         let sim = py.detach(|| guarded(|| Simulation::restore(data)))?;
         Ok(PySimulation { sim, failed: None })
+    }
+
+    /// Changes the stop rules of a run (t_end, the equilibrium rule, target_volume,
+    /// stop_at_breakthrough), e.g. to extend a finished run; any other key is refused. A run
+    /// stopped by a rule that changed is running again (the rules are applied at the next step).
+    fn update_stop_rules(&mut self, changes: &Bound<'_, PyDict>) -> PyResult<()> {
+        use dem_core::pipeline::StopReason;
+        const ALLOWED: [&str; 6] =
+            ["t_end", "stop_at_equilibrium", "equilibrium_window", "equilibrium_tolerance", "target_volume", "stop_at_breakthrough"];
+        self.check_usable()?;
+        let mut params = self.sim.params().clone();
+        let mut keys = Vec::new();
+        for (k, v) in changes.iter() {
+            let key: String = k.extract()?;
+            if !ALLOWED.contains(&key.as_str()) {
+                return Err(PyValueError::new_err(format!(
+                    "{key}: cannot change in a running simulation (allowed: {})",
+                    ALLOWED.join(", ")
+                )));
+            }
+            params.set(&key, &super::to_value(&key, &v)?).map_err(super::to_py_err)?;
+            keys.push(key);
+        }
+        params.validate().map_err(super::to_py_err)?;
+        self.sim.model.params = params;
+        let st = &mut self.sim.state;
+        let reopened = match st.stop_reason {
+            Some(StopReason::EndTime) => keys.iter().any(|k| k == "t_end"),
+            Some(StopReason::Equilibrium) => keys.iter().any(|k| k.starts_with("equilibrium") || k == "stop_at_equilibrium"),
+            Some(StopReason::TargetVolume) => keys.iter().any(|k| k == "target_volume"),
+            Some(StopReason::Breakthrough) => keys.iter().any(|k| k == "stop_at_breakthrough"),
+            None => false,
+        };
+        if reopened {
+            st.phase = Phase::Running;
+            st.stop_reason = None;
+            st.equilibrium_samples.clear();
+        }
+        Ok(())
     }
 
     /// The parameters as a dict (core names).
