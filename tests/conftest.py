@@ -236,3 +236,16 @@ def run_cli_subprocess(*args: str, cwd=None, timeout: float = 120) -> subprocess
     """Run ``python -m hydrofrac.cli ARGS`` in a subprocess with the source tree on the path."""
     return subprocess.run([sys.executable, "-m", "hydrofrac.cli", *map(str, args)], cwd=cwd,
                           env=cli_env(), capture_output=True, text=True, timeout=timeout)
+
+
+TABLE_I_ROCK = ("young_modulus", "shear_modulus", "granular_modulus", "damping", "threshold_tensile",
+                "threshold_shear", "threshold_angle", "bond_rest_state", "loading")
+
+
+def table_i(cfg):
+    """``cfg`` with the rock and loading of Table I (the Config defaults): the bundled ``quick``
+    scenario uses the calibrated rock, some tests need the paper's."""
+    from hydrofrac import Config
+
+    defaults = Config()
+    return cfg.replace(**{k: getattr(defaults, k) for k in TABLE_I_ROCK})

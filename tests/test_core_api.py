@@ -1,4 +1,4 @@
-"""The compiled core seen from Python (issue 2): input validation (ValueError naming the field,
+"""The compiled core seen from Python: input validation (ValueError naming the field,
 no panic text), positions/velocities arrays, thread-count determinism across processes,
 the restitution calibration, energies/counters and the polygons of an undeformed rock."""
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Fluid physics checks from Python (issue 3): the measured elastic moduli of the lattice,
+"""Fluid physics checks from Python: the measured elastic moduli of the lattice,
 Sneddon's pressurised crack, the stress anisotropy of Fig. 8 (bottom), the column and injection
 laws, wet sides only through broken beams, breakthrough. Numbers: docs/fluid_validation_notes.md.
 

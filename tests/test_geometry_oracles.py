@@ -1,4 +1,4 @@
-"""Independent oracles for the core's geometry (issue 2): the convex overlap against shapely,
+"""Independent oracles for the core's geometry: the convex overlap against shapely,
 near-touching Voronoi neighbours (area ~ side x depth, no jump), and the tessellation against
 scipy's Voronoi diagram of the same sites (mirrored across the domain edges)."""
 from __future__ import annotations

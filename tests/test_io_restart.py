@@ -14,6 +14,7 @@ import pandas as pd
 import pytest
 
 import hydrofrac as hf
+from conftest import table_i
 from hydrofrac.io import HISTORY_COLUMNS, Result, Snapshot, atomic_path, atomic_write_text, load_result
 
 RUN_FILES = {"config.toml", "history.csv", "events.csv", "snapshots.h5", "summary.json", "fracture.pvd"}
@@ -178,7 +179,7 @@ def test_real_run_round_trip(real_core, tmp_path):
 
 
 def test_real_divergence_names_the_last_good_checkpoint(real_core, tmp_path):
-    cfg = hf.scenario("quick").replace(dt=2e-3, force_dt=True, checkpoint_every=2e-3, t_end=1.0)
+    cfg = table_i(hf.scenario("quick")).replace(dt=2e-3, force_dt=True, checkpoint_every=2e-3, t_end=1.0)
     with pytest.raises(real_core.SimulationError, match=r"diverged.*last good checkpoint") as info:
         hf.Simulation(cfg).run(out_dir=tmp_path)
     good = hf.Simulation.restore(info.value.checkpoint)

@@ -130,7 +130,7 @@ def test_bad_value_and_killed_worker_are_isolated(first_sweep):
     summary = result.summary
     bad = _rows(summary, nx=-1)
     assert len(bad) == 3 and (bad["status"] == "failed").all()
-    assert all(e.startswith("nx:") and ">= 1" in e for e in bad["error"])
+    assert all(e.startswith("nx:") and ">= 2" in e for e in bad["error"])
     killed = _rows(summary, **KILLED)
     assert killed["status"].tolist() == ["failed"] and "KilledWorker" in killed["error"].iloc[0]
     ok = summary[summary["status"] == "ok"]

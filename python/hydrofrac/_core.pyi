@@ -14,7 +14,7 @@ F64 = npt.NDArray[np.float64]
 class SimulationError(RuntimeError): ...
 
 class Simulation:
-    """The core simulation. ``params`` is a flat dict of config fields (DESIGN §4 names);
+    """The core simulation. ``params`` is a flat dict of config fields (the names of hydrofrac.Config);
     unknown keys raise ValueError. ``polygons``: optional list of (k, 2) CCW convex
     polygons replacing the tessellation (then nx, ny, cell, jitter, seed are ignored)."""
 

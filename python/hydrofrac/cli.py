@@ -15,7 +15,7 @@ from typing import Any, NoReturn, Optional, Sequence
 from .config import RESUMABLE_KEYS, Config, ConfigError, load_config
 
 EXIT_OK, EXIT_FAILURE, EXIT_USAGE, EXIT_INTERRUPTED, EXIT_TERMINATED = 0, 1, 2, 130, 143
-DEFAULT_SCENARIO = "fig11"
+DEFAULT_SCENARIO = "fig11-cal"
 # Files a run directory holds (anything else in --out means it is someone else's directory).
 RUN_FILES = {"config.toml", "history.csv", "events.csv", "snapshots.h5", "summary.json",
              "checkpoint.h5", "fracture.pvd", "vtk"}
@@ -206,8 +206,27 @@ def cmd_run(args: argparse.Namespace) -> int:
             signal.signal(signal.SIGTERM, previous)
     print(f"hydrofrac: stopped at t = {sim.time:g} s ({result.stop_reason or 'end of run'}); "
           f"{sim.n_broken} broken beams; results in {out}")
+    if args.profile:
+        print(profile_table(sim))
     _plot(result, out, quiet=args.quiet)
     return EXIT_OK
+
+
+def profile_table(sim: Any) -> str:
+    """The per-stage wall time of everything the core stepped so far: seconds, share, and
+    microseconds per polygon-step (the stages are those of docs/ARCHITECTURE.md, in order)."""
+    core = sim._sim
+    times = dict(core.stage_times())
+    total = sum(times.values())
+    steps, polygons = max(core.step_count, 1), max(core.n_polygons, 1)
+    lines = [f"stage times: {core.step_count} steps x {core.n_polygons} polygons, "
+             f"{total:.3f} s in the stages",
+             f"  {'stage':<18} {'s':>9} {'share':>7} {'us/polygon-step':>16}"]
+    for name, seconds in times.items():
+        share = seconds / total if total > 0 else 0.0
+        lines.append(f"  {name:<18} {seconds:9.3f} {share:7.1%} {1e6 * seconds / (steps * polygons):16.4f}")
+    lines.append(f"  {'total':<18} {total:9.3f} {1:7.0%} {1e6 * total / (steps * polygons):16.4f}")
+    return "\n".join(lines)
 
 
 def _plot(result_or_dir: Any, out: Path, quiet: bool = False) -> list[Path]:
@@ -343,6 +362,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--threads", help="worker threads of the core (sets RAYON_NUM_THREADS)")
     r.add_argument("--resume", metavar="DIR", help="continue the run in DIR from its checkpoint.h5")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
+    r.add_argument("--profile", action="store_true",
+                   help="print the time per stage of the step (and per polygon-step) at the end")
     r.add_argument("--force", action="store_true",
                    help="write into a non-empty --out directory (overwrites a previous run there)")
     r.set_defaults(func=cmd_run)

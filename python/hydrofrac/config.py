@@ -1,6 +1,6 @@
 """Run configuration: one validated, immutable pydantic model with the paper's Table I defaults.
 
-Field names are those of DESIGN §4 / docs/PYTHON_API_CONTRACT.md; the core keys are passed
+Field names are those of docs/PYTHON_API_CONTRACT.md; the core keys are passed
 as they are to ``hydrofrac._core.Simulation``. A TOML file may group fields in the tables
 ``[rock] [stress] [fluid] [leakoff] [run]``; a key in a table must be in its own table (or at
 the top level).

@@ -38,7 +38,7 @@ class Tessellation:
 @dataclass(frozen=True)
 class Overlap:
     """Overlap of two convex polygons: area (m^2), contact point and unit normal (the
-    chord's midpoint and normal, or the fallback of DESIGN §2), centroid of the overlap,
+    chord's midpoint and normal, or the fallback of docs/MODEL.md §4), centroid of the overlap,
     chord ((2, 2) boundary crossing points, or None when the boundaries do not cross twice)."""
 
     area: float

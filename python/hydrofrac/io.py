@@ -1,4 +1,4 @@
-"""Results and run directories (DESIGN §5): ``Result.save(dir)`` / ``load_result(dir)``.
+"""Results and run directories (docs/ARCHITECTURE.md): ``Result.save(dir)`` / ``load_result(dir)``.
 
 A run directory holds ``config.toml``, ``history.csv``, ``events.csv``, ``snapshots.h5``,
 ``summary.json``, VTK files (``vtk/fracture_NNNN.vtu``) with the series ``fracture.pvd``, and
@@ -297,6 +297,11 @@ def load_result(directory: PathLike) -> Result:
 
 # ------------------------------------------------------------------ checkpoints
 CHECKPOINT_FORMAT = "hydrofrac-checkpoint-1"
+# The first bytes of a checkpoint are an HDF5 user block (ignored by HDF5) holding a SHA-256 of
+# everything after it, so a damaged file is refused before libhdf5 parses it (damaged HDF5
+# metadata can make libhdf5 fail slowly or loop).
+_USERBLOCK = 512
+_USERBLOCK_TAG = b"hydrofrac-checkpoint sha256="
 
 
 def write_checkpoint(path: PathLike, core_bytes: bytes, config: Config, history_rows: list[dict],
@@ -310,7 +315,7 @@ def write_checkpoint(path: PathLike, core_bytes: bytes, config: Config, history_
 
     path = Path(path)
     with atomic_path(path) as tmp:
-        with h5py.File(tmp, "w") as f:
+        with h5py.File(tmp, "w", userblock_size=_USERBLOCK) as f:
             f.create_dataset("core", data=np.frombuffer(core_bytes, dtype=np.uint8))
             f.attrs["config"] = config.to_toml()
             f.attrs["format"] = CHECKPOINT_FORMAT
@@ -328,7 +333,34 @@ def write_checkpoint(path: PathLike, core_bytes: bytes, config: Config, history_
                     hist.create_dataset(col, data=np.array(values, dtype=float))
             write_snapshots(run.create_group("snapshots"), snapshots)
             f.attrs["digest"] = _digest(f)
+        _seal(Path(tmp))
     return path
+
+
+def _seal(path: Path) -> None:
+    """Writes the SHA-256 of the HDF5 part into the file's user block."""
+    import hashlib
+
+    with open(path, "r+b") as fh:
+        fh.seek(_USERBLOCK)
+        digest = hashlib.sha256(fh.read()).hexdigest().encode()
+        fh.seek(0)
+        fh.write((_USERBLOCK_TAG + digest + b"\n").ljust(_USERBLOCK, b"\0"))
+
+
+def _check_seal(path: Path) -> None:
+    """Refuses a file whose HDF5 part does not match the digest in its user block (files
+    without one, from before the user block, are left to the HDF5 checks)."""
+    import hashlib
+
+    data = path.read_bytes()
+    if not data.startswith(_USERBLOCK_TAG):
+        if data[:8] == b"\x89HDF\r\n\x1a\n":
+            return  # an older checkpoint: no seal
+        raise ValueError(f"{path}: not a hydrofrac checkpoint or damaged header")
+    head = data[:_USERBLOCK].split(b"\n", 1)[0][len(_USERBLOCK_TAG):]
+    if hashlib.sha256(data[_USERBLOCK:]).hexdigest().encode() != head:
+        raise ValueError(f"{path}: damaged or truncated checkpoint (checksum mismatch)")
 
 
 def _digest(f: Any) -> str:
@@ -377,6 +409,7 @@ def read_checkpoint(path: PathLike) -> tuple[bytes, Config, list[dict], list[Sna
 def _read_checkpoint(path: Path) -> tuple[bytes, Config, list[dict], list[Snapshot], dict[str, Any]]:
     import h5py
 
+    _check_seal(path)
     with h5py.File(path, "r") as f:
         if f.attrs.get("format") != CHECKPOINT_FORMAT:
             raise ValueError(f"{path}: not a hydrofrac checkpoint")

@@ -1,5 +1,5 @@
 //! Every physical and numerical parameter of a run, with the defaults of the paper's Table I.
-//! Field names are the config names of DESIGN §4 so that errors can name them.
+//! Field names are the config names (python/hydrofrac/config.py) so that errors can name them.
 
 use crate::error::{DemError, Result};
 

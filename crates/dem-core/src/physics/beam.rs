@@ -1,4 +1,4 @@
-//! The beam law: a co-rotational 2D Timoshenko frame element (DESIGN §2, Eq. (2)).
+//! The beam law: a co-rotational 2D Timoshenko frame element (docs/MODEL.md §2, Eq. (2)).
 //!
 //! The local frame follows the current line of centres, so only the stretch `u = l - l0` and
 //! the end rotations measured from that line (`theta_i`, `theta_j`) strain the beam: a rigid

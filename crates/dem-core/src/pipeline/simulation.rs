@@ -86,6 +86,8 @@ pub struct RunState {
 const MAX_MOVE_FRACTION: f64 = 0.1;
 /// Settled border elements carry their load to this relative accuracy.
 const SETTLE_FORCE_TOLERANCE: f64 = 1e-3;
+/// Smallest stress (Pa) the quasi-static rest test scales the net forces by.
+const MIN_LOAD_SCALE: f64 = 1e5;
 /// Steps between the settling checks.
 const SETTLE_CHECK_EVERY: u64 = 100;
 
@@ -371,10 +373,12 @@ impl Simulation {
 
     /// How far the rock is from rest: the largest net force (or torque over the polygon's
     /// radius) on a free polygon, and the largest net border force, over the load scale
-    /// (pressure or tectonic stress times a mean polygon size times h; at least 1 MPa).
+    /// (pressure or tectonic stress times a mean polygon size times h). The load scale is at
+    /// least `MIN_LOAD_SCALE`: below it nothing in the rock happens, and at the start of an
+    /// injection (p = 0) the ratio needs a scale.
     fn imbalance(&self) -> f64 {
         let (b, p, br) = (&self.model.bodies, &self.model.params, &self.model.borders);
-        let stress = self.state.pressure.abs().max(p.sigma_x).max(p.sigma_y).max(1e6);
+        let stress = self.state.pressure.abs().max(p.sigma_x).max(p.sigma_y).max(MIN_LOAD_SCALE);
         let force_scale = stress * self.mean_size * p.thickness;
         let mut worst: f64 = 0.0;
         for i in 0..b.len() {

@@ -1,0 +1,78 @@
+"""The calibrated scenarios (`*-cal`, docs/CALIBRATION.md): one rock for every figure, the
+quasi-static loading against the dynamic reference, and the paper's qualitative process at
+reduced size."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import hydrofrac as hf
+
+CALIBRATED = ["fig4-cal", "fig7-cal", "fig8a-cal", "fig8b-cal", "fig8c-cal", "fig9-cal", "fig11-cal"]
+ROCK_KEYS = ["young_modulus", "shear_modulus", "granular_modulus", "damping", "threshold_tensile",
+             "threshold_shear", "threshold_angle", "threshold_distribution", "bond_rest_state",
+             "density", "thickness", "cell", "contact_law", "loading"]
+
+
+def test_every_calibrated_scenario_uses_one_rock():
+    rocks = {name: {k: getattr(hf.scenario(name), k) for k in ROCK_KEYS} for name in CALIBRATED}
+    first = rocks[CALIBRATED[0]]
+    for name, rock in rocks.items():
+        assert rock == first, name
+    # The faithful scenarios keep Table I.
+    table_i = hf.Config()
+    for name in ["fig4", "fig7", "fig8a", "fig8b", "fig8c", "fig9", "fig11"]:
+        cfg = hf.scenario(name)
+        assert (cfg.young_modulus, cfg.damping, cfg.threshold_tensile) == (
+            table_i.young_modulus, table_i.damping, table_i.threshold_tensile), name
+    # The calibrated rock keeps Table I's ratios E : G : Y.
+    assert first["shear_modulus"] / first["young_modulus"] == pytest.approx(13.8 / 34.5)
+    assert first["granular_modulus"] / first["young_modulus"] == pytest.approx(2.0)
+
+
+def _injection(loading: str) -> tuple[float, float, int, float, int]:
+    """fig11-cal scaled down: 10x10, injection 50x faster (breakdown after ~15 s instead of
+    ~860 s), coarser leak-off grid."""
+    cfg = hf.scenario("fig11-cal").replace(nx=10, ny=10, injection_rate=0.0069 * 50, t_end=24.0,
+                                           leakoff_spacing=2.0, loading=loading)
+    sim = hf.Simulation(cfg)
+    res = sim.run(record_every=0.1, snapshot_every=None, checkpoint_every=None)
+    h = res.history
+    breakdown = float(res.events["time"].min())
+    return breakdown, float(h["p"].max()), sim.n_broken, float(h["area"].iloc[-1]), sim._sim.step_count
+
+
+def test_quasi_static_reproduces_the_dynamic_injection():
+    """The quasi-static loading against the dynamic reference on the same rock and injection:
+    breakdown time and peak pressure within 3 %, final fracture area and broken beams within
+    10 % (measured at 10x10: +0.9 %, +0.6 %, -0.3 %, -4 %, docs/PERFORMANCE.md)."""
+    dyn = _injection("dynamic")
+    qs = _injection("quasi_static")
+    assert dyn[2] >= 5, "the reference must fracture"
+    assert qs[0] == pytest.approx(dyn[0], rel=0.03)
+    assert qs[1] == pytest.approx(dyn[1], rel=0.03)
+    assert qs[2] == pytest.approx(dyn[2], rel=0.10, abs=1)
+    assert qs[3] == pytest.approx(dyn[3], rel=0.10)
+    assert qs[4] < dyn[4] / 2
+
+
+def test_column_law_fracture_grows_in_steps_from_47_mpa():
+    """fig7-cal at 12x12: breaking starts below 47 MPa and the pressure falls in separate drops
+    (breaks) with pauses between them, while the area grows."""
+    cfg = hf.scenario("fig7-cal").replace(nx=12, ny=12, seed=1)
+    sim = hf.Simulation(cfg)
+    res = sim.run(record_every=0.01, snapshot_every=None, checkpoint_every=None)
+    h = res.history
+    p = h["p"].to_numpy() / 1e6
+    assert p[0] == pytest.approx(47.0)
+    assert sim.n_broken >= 15
+    assert p[-1] < 40.0
+    # Steps: the broken-beam count rises in at least 5 separate jumps, and the pressure is flat
+    # (within 0.2 MPa over 0.05 s) somewhere between the first and the last break.
+    jumps = np.flatnonzero(np.diff(h["n_broken"].to_numpy()) > 0)
+    assert len(jumps) >= 5
+    between = p[jumps[0]:jumps[-1]]
+    assert len(between) > 5 and np.min(np.abs(between[5:] - between[:-5])) < 0.2
+    volume = h["V"].to_numpy()
+    assert volume[-1] > 3.0 and np.all(np.diff(volume) > -0.05 * volume[-1])
+    assert res.stop_reason in ("breakthrough", "equilibrium")
