@@ -123,6 +123,6 @@ def test_pore_pressure_of_a_leakoff_simulation():
     assert np.max(np.abs(field - (p_res + (p - p_res) * unit.field))) < 1e-8 * p
     assert np.all(field[unit.mask] == pytest.approx(p, rel=1e-12))
     # the loss rate the core integrates is h (k / mu) (p - p_res) G of that unit problem
-    rate = hf.leakoff.leak_rate(unit, p, p_res, cfg.thickness, cfg.permeability, cfg.viscosity)
+    rate = hf.leakoff.q_lost(unit, p, p_res, cfg.thickness, cfg.permeability, cfg.viscosity)
     assert sim.q_lost == pytest.approx(rate, rel=1e-9)
     assert sim.lost_volume > 0

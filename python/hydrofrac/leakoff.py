@@ -9,7 +9,7 @@ from typing import Optional
 
 import numpy as np
 
-__all__ = ["LeakoffSolution", "conductance", "leak_rate"]
+__all__ = ["LeakoffSolution", "conductance", "q_lost"]
 
 
 @dataclass(frozen=True)
@@ -44,7 +44,7 @@ def conductance(fracture_xy: np.ndarray, domain: tuple[float, float, float, floa
                            extent=tuple(float(v) for v in out["extent"]))
 
 
-def leak_rate(solution: LeakoffSolution, p: float, p_res: float, thickness: float,
+def q_lost(solution: LeakoffSolution, p: float, p_res: float, thickness: float,
               permeability: float, viscosity: float) -> float:
     """dV_lost/dt (m^3/s) = h (k/mu) (p - p_res) G."""
     return thickness * permeability / viscosity * (p - p_res) * solution.conductance

@@ -275,7 +275,7 @@ impl PySimulation {
         d.set_item("side_length", PyArray1::from_slice(py, &b.side_length))?;
         d.set_item("strain_tensile", PyArray1::from_slice(py, &b.strain_tensile))?;
         d.set_item("strain_shear", PyArray1::from_slice(py, &b.strain_shear))?;
-        d.set_item("angle", PyArray1::from_slice(py, &b.end_rotation))?;
+        d.set_item("end_rotation", PyArray1::from_slice(py, &b.end_rotation))?;
         d.set_item("energy", PyArray1::from_slice(py, &b.energy))?;
         d.set_item("threshold_factor", PyArray1::from_slice(py, &b.threshold_factor))?;
         let mut segs = Vec::with_capacity(b.len());
@@ -359,7 +359,7 @@ impl PySimulation {
     }
     #[getter]
     fn q_lost(&self) -> f64 {
-        self.sim.state.leak_rate
+        self.sim.state.q_lost
     }
     #[getter]
     fn leakoff_conductance(&self) -> f64 {

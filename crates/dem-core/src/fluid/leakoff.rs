@@ -186,10 +186,6 @@ impl LeakoffSolver {
     pub fn fluid_count(&self) -> usize {
         self.fluid.iter().filter(|&&f| f).count()
     }
-    /// Loss rate `dV_lost/dt = h (k/mu) (p - p_res) G` (m^3/s) for slab thickness `h`.
-    pub fn loss_rate(&self, h: f64, permeability: f64, viscosity: f64, dp: f64) -> f64 {
-        h * permeability / viscosity * dp * self.conductance
-    }
 }
 
 /// The unit problem for one closed fluid polygon `fracture` (closed implicitly) in `domain`.

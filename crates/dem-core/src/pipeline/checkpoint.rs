@@ -290,7 +290,7 @@ impl Simulation {
         w.f64(s.settle_time);
         w.u64(s.phase as u64);
         w.u64(s.stop_reason.map_or(u64::MAX, |r| r as u64));
-        for x in [s.pressure, s.fracture_volume, s.lost_volume, s.leak_rate, s.conductance, s.dissipated_energy] {
+        for x in [s.pressure, s.fracture_volume, s.lost_volume, s.q_lost, s.conductance, s.dissipated_energy] {
             w.f64(x);
         }
         w.f64(s.beam_energy);
@@ -477,7 +477,7 @@ impl Simulation {
         s.pressure = r.f64()?;
         s.fracture_volume = r.f64()?;
         s.lost_volume = r.f64()?;
-        s.leak_rate = r.f64()?;
+        s.q_lost = r.f64()?;
         s.conductance = r.f64()?;
         s.dissipated_energy = r.f64()?;
         s.beam_energy = r.f64()?;

@@ -67,7 +67,7 @@ pub struct RunState {
     pub pressure: f64,
     pub fracture_volume: f64,
     pub lost_volume: f64,
-    pub leak_rate: f64,
+    pub q_lost: f64,
     pub conductance: f64,
     pub dissipated_energy: f64,
     pub events: Vec<BreakEvent>,
@@ -152,7 +152,7 @@ impl Simulation {
                 pressure: 0.0,
                 fracture_volume: 0.0,
                 lost_volume: 0.0,
-                leak_rate: 0.0,
+                q_lost: 0.0,
                 conductance: 0.0,
                 dissipated_energy: 0.0,
                 events: Vec::new(),
@@ -333,9 +333,9 @@ impl Simulation {
             self.state.conductance = solver.conductance();
             self.state.leakoff_loops = loops;
         }
-        self.state.leak_rate =
+        self.state.q_lost =
             p.thickness * p.permeability / p.viscosity * (self.state.pressure - p.reservoir_pressure) * self.state.conductance;
-        self.state.lost_volume += self.state.leak_rate * (ticks as f64 * p.dt);
+        self.state.lost_volume += self.state.q_lost * (ticks as f64 * p.dt);
         Ok(())
     }
 
