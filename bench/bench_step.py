@@ -28,13 +28,26 @@ SCENARIOS = {
     "tectonic": dict(sigma_x=69e6, sigma_y=34.5e6, fluid_model="column", p0=50e6),
     "peer": dict(sigma_x=10e6, sigma_y=10e6, fluid_model="column", p0=15e6),
 }
-DEFAULT_STEPS = {25: 4000, 50: 1000, 100: 300}
+DEFAULT_STEPS = {25: 4000, 50: 1000, 100: 300, 200: 100}
+
+
+def resident_bytes() -> int:
+    """Resident set size of this process (Linux /proc), 0 where unknown."""
+    try:
+        with open("/proc/self/status") as f:
+            for line in f:
+                if line.startswith("VmRSS:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    return 0
 
 
 def worker(n: int, steps: int, chunks: int, scenario: str) -> dict:
     from hydrofrac import _core
 
     params = dict(SCENARIOS[scenario], nx=n, ny=n, stress_ramp_time=0.05, settle_max_time=0.05)
+    rss_before = resident_bytes()
     sim = _core.Simulation(params)
     t0 = time.perf_counter()
     while sim.phase == "settling":
@@ -62,7 +75,19 @@ def worker(n: int, steps: int, chunks: int, scenario: str) -> dict:
         s_per_step_min=min(times),
         setup_s=setup,
         stages=stages,
+        # Resident memory the simulation added (built, stepped: its buffers are all allocated).
+        bytes_per_polygon=(resident_bytes() - rss_before) / sim.n_polygons,
     )
+
+
+def run_case(n: int, threads: int, steps: int | None = None, chunks: int = 10, scenario: str = "tectonic") -> dict:
+    """Runs one (size, threads) case in a fresh process (RAYON_NUM_THREADS is read at load)."""
+    steps = steps or DEFAULT_STEPS.get(n, 300)
+    env = dict(os.environ, RAYON_NUM_THREADS=str(threads))
+    cmd = [sys.executable, os.path.abspath(__file__), "--worker", str(n), "--steps", str(steps),
+           "--chunks", str(chunks), "--scenario", scenario]
+    out = subprocess.run(cmd, env=env, check=True, capture_output=True, text=True).stdout
+    return json.loads(out.strip().splitlines()[-1])
 
 
 def main() -> None:
@@ -81,12 +106,7 @@ def main() -> None:
     rows = []
     for n in a.sizes:
         for th in a.threads:
-            steps = a.steps or DEFAULT_STEPS.get(n, 300)
-            env = dict(os.environ, RAYON_NUM_THREADS=str(th))
-            cmd = [sys.executable, __file__, "--worker", str(n), "--steps", str(steps),
-                   "--chunks", str(a.chunks), "--scenario", a.scenario]
-            out = subprocess.run(cmd, env=env, check=True, capture_output=True, text=True).stdout
-            r = json.loads(out.strip().splitlines()[-1])
+            r = run_case(n, th, a.steps, a.chunks, a.scenario)
             rows.append(r)
             us_pp = 1e6 * r["s_per_step"] / r["polygons"]
             if a.csv:

@@ -32,7 +32,14 @@ pub struct ContactResponse {
 /// border element, whose `1/r` counts as zero).
 #[inline]
 pub fn contact_stiffness(granular_modulus: f64, thickness: f64, r_i: f64, r_j: f64) -> f64 {
-    granular_modulus * thickness * 0.5 * (1.0 / r_i + 1.0 / r_j)
+    contact_stiffness_of_curvature(granular_modulus, thickness, 1.0 / r_i + 1.0 / r_j)
+}
+
+/// `Y h / L_c` from `1/r_i + 1/r_j` (precomputed per candidate pair at the neighbour rebuild);
+/// bitwise the same as [`contact_stiffness`].
+#[inline]
+pub fn contact_stiffness_of_curvature(granular_modulus: f64, thickness: f64, inverse_radius_sum: f64) -> f64 {
+    granular_modulus * thickness * 0.5 * inverse_radius_sum
 }
 
 /// The repulsion between two convex polygons, or `None` when they do not overlap.
@@ -48,11 +55,13 @@ pub fn overlap_repulsion(
     law: ContactLaw,
 ) -> Option<ContactResponse> {
     let ov = overlap(a, centroid_a, b, centroid_b)?;
-    let chord_length = match ov.chord {
-        Some((p, q)) => (q - p).norm(),
+    // max(|q - p|, sqrt(A)) with one square root: sqrt is monotone and correctly rounded, so
+    // comparing the squares first picks bitwise the same value.
+    let chord2 = match ov.chord {
+        Some((p, q)) => (q - p).norm2(),
         None => 0.0,
-    }
-    .max(ov.area.sqrt());
+    };
+    let chord_length = if chord2 >= ov.area { chord2.sqrt() } else { ov.area.sqrt() };
     let (magnitude, energy) = match law {
         ContactLaw::Paper => {
             let f = stiffness * ov.area;

@@ -8,7 +8,7 @@ use crate::fluid::region::{half_edge_end, half_edge_start, FluidRegion};
 use crate::geometry::Vec2;
 use crate::model::{Beams, Bodies, Borders, Params, Topology};
 use crate::physics::beam::{beam_response, BeamResponse, BeamState};
-use crate::physics::contact::{contact_stiffness, overlap_repulsion, ContactResponse};
+use crate::physics::contact::{contact_stiffness, contact_stiffness_of_curvature, overlap_repulsion, ContactResponse};
 
 /// Work per rayon task: below this, splitting costs more than it saves.
 const MIN_PARALLEL_CHUNK: usize = 256;
@@ -171,10 +171,10 @@ pub fn overlap_contacts(bodies: &mut Bodies, params: &Params, neighbors: &Neighb
             .contact
             .par_iter_mut()
             .with_min_len(MIN_PARALLEL_CHUNK)
-            .zip(neighbors.pairs.par_iter().zip(neighbors.pair_reference_length.par_iter()))
-            .for_each(|(out, (&(i, j), &reference_length))| {
-                let (ri, rj) = (bodies.equal_radius[i], bodies.equal_radius[j]);
-                let k = contact_stiffness(params.granular_modulus, params.thickness, ri, rj);
+            .zip(neighbors.pairs.par_iter())
+            .zip(neighbors.pair_reference_length.par_iter().zip(neighbors.pair_inverse_radius_sum.par_iter()))
+            .for_each(|((out, &(i, j)), (&reference_length, &inverse_radius_sum))| {
+                let k = contact_stiffness_of_curvature(params.granular_modulus, params.thickness, inverse_radius_sum);
                 *out = overlap_repulsion(
                     bodies.vertices(i),
                     bodies.position[i],

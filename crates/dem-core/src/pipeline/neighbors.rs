@@ -14,6 +14,9 @@ pub struct NeighborList {
     /// Reference chord length of each pair for the energy-conserving overlap law: the shared
     /// side of neighbours, `L_c` otherwise.
     pub pair_reference_length: Vec<f64>,
+    /// `1/r_i + 1/r_j` of each pair (equal-area radii): the contact stiffness without two
+    /// divisions per pair and step.
+    pub pair_inverse_radius_sum: Vec<f64>,
     /// Pairs of polygon i: `body_pairs[body_pair_start[i]..body_pair_start[i+1]]`, each
     /// `(pair index, i is the second member)`, ascending by pair index.
     pub body_pair_start: Vec<usize>,
@@ -108,9 +111,12 @@ impl NeighborList {
             self.pairs.sort_unstable();
         }
         self.pair_reference_length.clear();
+        self.pair_inverse_radius_sum.clear();
         for &(i, j) in &self.pairs {
-            let lc = characteristic_length(bodies.equal_radius[i], bodies.equal_radius[j]);
+            let (ri, rj) = (bodies.equal_radius[i], bodies.equal_radius[j]);
+            let lc = characteristic_length(ri, rj);
             self.pair_reference_length.push(topology.shared_side_length(bodies, i, j).unwrap_or(lc));
+            self.pair_inverse_radius_sum.push(1.0 / ri + 1.0 / rj);
         }
         // Per-polygon CSR of pair memberships.
         self.body_pair_start.clear();

@@ -1,0 +1,403 @@
+//! Overlap of two convex polygons: area, chord, contact point and normal of Eq. (5).
+//!
+//! CONTRACT (filled in by the geometry work): allocation-free (fixed stack buffers), no epsilon in
+//! the inside tests, coordinates taken relative to a local origin so that slivers 1e-13 m deep far
+//! from the world origin keep their digits; the area is continuous in the positions.
+//!
+//! Algorithm: Sutherland–Hodgman clip of `a` by every edge line of `b`, in coordinates relative
+//! to `a[0]`. Inside means a signed distance `>= 0` (exactly, no tolerance). A vertex lying
+//! exactly on the clip line is kept once and never duplicated by an intersection point. The
+//! crossing point of an edge with a clip line is interpolated from both signed distances
+//! (`t = s_q / (s_q - s_p)`, both of opposite sign so no cancellation, clamped to [0, 1]).
+//! Every output edge remembers whether it lies on the boundary of `a` or of `b`; a vertex where
+//! an `a`-edge meets a `b`-edge is a boundary crossing point. With exactly two distinct crossing
+//! points the chord joins them. With more than two (a thin sliver between pushed neighbours
+//! typically has one crossing at one end and three at the other, exactly, not by rounding) the
+//! chord joins the two farthest apart, which spans the sliver. With fewer than two
+//! (containment, identical polygons) the normal is along `centroid_b - centroid_a` and the
+//! contact point is the centroid of the overlap.
+//!
+//! Cost (docs/PERFORMANCE.md): the first pass is by the side of `b` facing `a`'s centroid (for
+//! compressed bonded neighbours the shared side, which leaves a thin sliver at once; for
+//! separated pairs usually nothing). The others follow round `b`, each skipped unevaluated when
+//! the current polygon's bounding box lies inside its line by more than the clip's rounding
+//! (exact: such a pass finds every vertex inside and cuts nothing). A pass whose outside vertices
+//! form one run (the convex case) copies the inside run and appends the two crossings without a
+//! branch per vertex. No buffer is zero-filled (`MaybeUninit` stacks written as they fill) and
+//! the edge labels are one bit mask. The intersection is the same set as with the passes in
+//! `b`'s order (the plain clip, `reference`), but its vertices come out in another order and
+//! rounding: results agree with it to rounding level, not bitwise (bounded by tests).
+
+use std::mem::MaybeUninit;
+
+use super::Vec2;
+
+/// Largest number of vertices a polygon may have.
+pub const MAX_VERTICES: usize = 24;
+
+/// Capacity of the clip buffers: a convex clip has at most `n_a + n_b` vertices.
+const CAP: usize = 2 * MAX_VERTICES + 4;
+const _: () = assert!(CAP <= 64, "edge labels are one u64 bit mask");
+
+/// The overlap of polygon `a` with polygon `b`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Overlap {
+    /// Area of the intersection (m^2).
+    pub area: f64,
+    /// Centroid of the intersection.
+    pub centroid: Vec2,
+    /// Where the repulsion acts: midpoint of the chord, or the centroid in the fallback case.
+    pub contact_point: Vec2,
+    /// Unit normal of the repulsion, pointing from `a` towards `b` (force on b is along it).
+    pub normal: Vec2,
+    /// The two points where the boundaries cross, when there are exactly two; when there are
+    /// more (thin slivers cross three times at one end) the two farthest apart. `None` in the
+    /// fallback (no crossings: containment, identical polygons).
+    pub chord: Option<(Vec2, Vec2)>,
+}
+
+/// A fixed-capacity stack array that is never zero-filled: slots `0..n` are initialised.
+struct Stack<T: Copy, const N: usize> {
+    buf: [MaybeUninit<T>; N],
+    n: usize,
+}
+
+impl<T: Copy, const N: usize> Stack<T, N> {
+    #[inline(always)]
+    fn new() -> Self {
+        Stack { buf: [const { MaybeUninit::uninit() }; N], n: 0 }
+    }
+    #[inline(always)]
+    fn push(&mut self, v: T) {
+        // A convex clip never exceeds the capacity; the guard only keeps broken input from panicking.
+        if self.n < N {
+            self.buf[self.n].write(v);
+            self.n += 1;
+        }
+    }
+    #[inline(always)]
+    fn as_slice(&self) -> &[T] {
+        // SAFETY: slots 0..n were written by `push` (n <= N).
+        unsafe { std::slice::from_raw_parts(self.buf.as_ptr().cast::<T>(), self.n) }
+    }
+}
+
+/// A polygon under clipping: vertices (local coordinates) and, for edge k -> k+1, whether it
+/// lies on the boundary of `b` (bit k of `on_b` set) or of `a`.
+struct Buf {
+    p: Stack<Vec2, CAP>,
+    on_b: u64,
+}
+
+impl Buf {
+    #[inline(always)]
+    fn new() -> Self {
+        Buf { p: Stack::new(), on_b: 0 }
+    }
+    #[inline(always)]
+    fn len(&self) -> usize {
+        self.p.n
+    }
+    #[inline(always)]
+    fn clear(&mut self) {
+        self.p.n = 0;
+        self.on_b = 0;
+    }
+    #[inline(always)]
+    fn push(&mut self, p: Vec2, on_b: bool) {
+        let n = self.p.n;
+        if n < CAP {
+            self.on_b |= (on_b as u64) << n;
+        }
+        self.p.push(p);
+    }
+    #[inline(always)]
+    fn label(&self, k: usize) -> bool {
+        (self.on_b >> k) & 1 != 0
+    }
+}
+
+#[inline]
+fn bbox(p: &[Vec2]) -> (Vec2, Vec2) {
+    let mut lo = p[0];
+    let mut hi = p[0];
+    for q in &p[1..] {
+        lo.x = lo.x.min(q.x);
+        lo.y = lo.y.min(q.y);
+        hi.x = hi.x.max(q.x);
+        hi.y = hi.y.max(q.y);
+    }
+    (lo, hi)
+}
+
+/// Unit vector by a plain square root (`hypot` is several times slower; lengths here are far
+/// from overflow), zero stays zero.
+#[inline]
+fn unit(v: Vec2) -> Vec2 {
+    let n2 = v.norm2();
+    if n2 > 0.0 && n2.is_finite() {
+        v * (1.0 / n2.sqrt())
+    } else {
+        v.normalized()
+    }
+}
+
+/// Point where segment p -> q crosses the line, from the signed distances `sp`, `sq` of
+/// opposite signs. Interpolated from the endpoint nearer to the line (chosen by comparing the
+/// distances, without a branch; one division).
+#[inline(always)]
+fn crossing(p: Vec2, q: Vec2, sp: f64, sq: f64) -> Vec2 {
+    let near_p = sp.abs() <= sq.abs();
+    let (o, f) = if near_p { (p, q) } else { (q, p) };
+    let (so, sf) = if near_p { (sp, sq) } else { (sq, sp) };
+    let t = (so / (so - sf)).clamp(0.0, 1.0);
+    o + t * (f - o)
+}
+
+/// Clip `cur` (in local coordinates) by the left half-plane of the line p0 -> p0 + e into `out`.
+/// Returns false when nothing was cut (then `out` is untouched and `cur` stays valid).
+///
+/// Inside means `s >= 0`. A vertex exactly on the line is kept once (an exit vertex on the line
+/// starts the run along the line; an entry on the line needs no crossing). When the outside
+/// vertices form one run (always, for a convex polygon, unless rounding makes nearly collinear
+/// vertices alternate) the inside run is copied and the two crossings appended, without a
+/// branch per vertex; other sign patterns take the vertex-by-vertex Sutherland–Hodgman loop.
+#[inline]
+fn clip_half_plane(cur: &Buf, out: &mut Buf, s: &mut [MaybeUninit<f64>; CAP], p0: Vec2, e: Vec2) -> bool {
+    let pts = cur.p.as_slice();
+    let n = pts.len();
+    let mut outside = 0u64;
+    for (k, (si, &p)) in s.iter_mut().zip(pts).enumerate() {
+        let d = e.cross(p - p0);
+        si.write(d);
+        // NaN counts as outside.
+        outside |= ((!(d >= 0.0)) as u64) << k;
+    }
+    if outside == 0 {
+        return false;
+    }
+    // SAFETY: s[0..n] was written just above (n <= CAP).
+    let s: &[f64] = unsafe { std::slice::from_raw_parts(s.as_ptr().cast::<f64>(), n) };
+    out.clear();
+    let all = (1u64 << n) - 1; // n <= CAP < 64
+    // Bit i of `enter`: vertex i inside, vertex i - 1 outside; of `leave`: i inside, i + 1 outside.
+    let inside = !outside & all;
+    let enter = inside & (((outside << 1) | (outside >> (n - 1))) & all);
+    let leave = inside & (((outside >> 1) | (outside << (n - 1))) & all);
+    if enter == 0 {
+        return true; // every vertex outside: nothing left
+    }
+    if enter.count_ones() == 1 {
+        let first = enter.trailing_zeros() as usize;
+        let last = leave.trailing_zeros() as usize;
+        let kept = inside.count_ones() as usize;
+        let mut labels = 0u64;
+        let mut i = first;
+        for m in 0..kept {
+            out.p.buf[m].write(pts[i]);
+            labels |= ((cur.on_b >> i) & 1) << m;
+            i = if i + 1 == n { 0 } else { i + 1 };
+        }
+        let mut m = kept;
+        // Leaving edge last -> last + 1: strictly inside, the crossing (then along the line);
+        // exactly on the line, `last` is the exit point itself.
+        let next = if last + 1 == n { 0 } else { last + 1 };
+        if s[last] > 0.0 {
+            out.p.buf[m].write(crossing(pts[last], pts[next], s[last], s[next]));
+            labels |= 1u64 << m;
+            m += 1;
+        } else {
+            labels |= 1u64 << (kept - 1);
+        }
+        // Entering edge first - 1 -> first: strictly inside, its crossing (on a's or b's side).
+        let prev = if first == 0 { n - 1 } else { first - 1 };
+        if s[first] > 0.0 {
+            out.p.buf[m].write(crossing(pts[prev], pts[first], s[prev], s[first]));
+            labels |= ((cur.on_b >> prev) & 1) << m;
+            m += 1;
+        }
+        out.p.n = m;
+        out.on_b = labels;
+        return true;
+    }
+    for i in 0..n {
+        let j = if i + 1 == n { 0 } else { i + 1 };
+        let (sp, sq) = (s[i], s[j]);
+        let (p, q) = (pts[i], pts[j]);
+        let lab = cur.label(i);
+        if sp >= 0.0 {
+            if sq >= 0.0 {
+                out.push(p, lab);
+            } else if sp > 0.0 {
+                // Leaving: keep p, then the crossing, after which we run along the clip line.
+                out.push(p, lab);
+                out.push(crossing(p, q, sp, sq), true);
+            } else {
+                // p exactly on the line and q outside: p is the exit point itself.
+                out.push(p, true);
+            }
+        } else if sq > 0.0 {
+            // Entering strictly; when q is exactly on the line it is emitted as a start vertex.
+            out.push(crossing(p, q, sp, sq), lab);
+        }
+    }
+    true
+}
+
+/// Relative margin of the exact pass skip: far above the rounding the clip can accumulate.
+const SEPARATION_MARGIN: f64 = 1e-12;
+
+/// The side of `b` (local `lb`) that faces the point `c` (a's centroid, local): the one whose
+/// line has `c` farthest outside, in units of `|e|_1` (a division per side, no branch).
+#[inline]
+fn facing_side(lb: &[Vec2], c: Vec2) -> usize {
+    let nb = lb.len();
+    let (mut best, mut best_d) = (0usize, f64::INFINITY);
+    for k in 0..nb {
+        let p0 = lb[k];
+        let e = lb[if k + 1 == nb { 0 } else { k + 1 }] - p0;
+        let d = e.cross(c - p0) / (e.x.abs() + e.y.abs());
+        let better = d < best_d;
+        best = if better { k } else { best };
+        best_d = if better { d } else { best_d };
+    }
+    best
+}
+
+/// Centre and half sizes of the bounding box of `p`.
+#[inline]
+fn bounding_box(p: &[Vec2]) -> (Vec2, f64, f64) {
+    let (lo, hi) = bbox(p);
+    ((lo + hi) * 0.5, 0.5 * (hi.x - lo.x), 0.5 * (hi.y - lo.y))
+}
+
+/// Intersection of two convex counter-clockwise polygons with centroids `centroid_a`,
+/// `centroid_b`; `None` when they do not overlap (area exactly zero).
+///
+/// Polygons with fewer than 3 or more than [`MAX_VERTICES`] vertices give `None`.
+pub fn overlap(a: &[Vec2], centroid_a: Vec2, b: &[Vec2], centroid_b: Vec2) -> Option<Overlap> {
+    let (na, nb) = (a.len(), b.len());
+    if !(3..=MAX_VERTICES).contains(&na) || !(3..=MAX_VERTICES).contains(&nb) {
+        return None;
+    }
+    let (alo, ahi) = bbox(a);
+    let (blo, bhi) = bbox(b);
+    if ahi.x <= blo.x || bhi.x <= alo.x || ahi.y <= blo.y || bhi.y <= alo.y {
+        return None;
+    }
+
+    let o = a[0];
+    let mut bufs = [Buf::new(), Buf::new()];
+    for &p in a {
+        bufs[0].push(p - o, false);
+    }
+    let mut lb_buf: Stack<Vec2, MAX_VERTICES> = Stack::new();
+    for &p in b {
+        lb_buf.push(p - o);
+    }
+    let lb = lb_buf.as_slice();
+    let extent = (ahi.x.max(bhi.x) - alo.x.min(blo.x)) + (ahi.y.max(bhi.y) - alo.y.min(blo.y));
+    let first = facing_side(lb, centroid_a - o);
+    // A pass whose line has the current polygon's whole bounding box inside by more than the
+    // margin finds every vertex inside (the rounding of the box test and of the pass's own
+    // evaluation are far below it), so it is skipped unevaluated; the box is refreshed after
+    // every cut. a's local box is its world box minus o, exactly: rounding is monotone, so min
+    // and max commute with subtracting o.
+    let (llo, lhi) = (alo - o, ahi - o);
+    let (mut centre, mut hx, mut hy) = ((llo + lhi) * 0.5, 0.5 * (lhi.x - llo.x), 0.5 * (lhi.y - llo.y));
+    let mut cur = 0usize;
+    let mut s = [const { MaybeUninit::<f64>::uninit() }; CAP];
+    let mut k = first;
+    for _ in 0..nb {
+        let side = k;
+        k = if k + 1 == nb { 0 } else { k + 1 };
+        let p0 = lb[side];
+        let e = lb[k] - p0;
+        let (ex, ey) = (e.x.abs(), e.y.abs());
+        if e.cross(centre - p0) - (ex * hy + ey * hx) > SEPARATION_MARGIN * extent * (ex + ey) {
+            continue;
+        }
+        let (first, second) = bufs.split_at_mut(1);
+        let (src, dst) = if cur == 0 { (&first[0], &mut second[0]) } else { (&second[0], &mut first[0]) };
+        if clip_half_plane(src, dst, &mut s, p0, e) {
+            cur = 1 - cur;
+            if bufs[cur].len() < 3 {
+                return None;
+            }
+            (centre, hx, hy) = bounding_box(bufs[cur].p.as_slice());
+        }
+    }
+    let poly = &bufs[cur];
+    let pts = poly.p.as_slice();
+    let n = pts.len();
+
+    // Shoelace area and centroid, relative to the first clipped vertex (still local).
+    let q0 = pts[0];
+    let (mut a2, mut cx, mut cy) = (0.0, 0.0, 0.0);
+    for i in 1..n - 1 {
+        let p = pts[i] - q0;
+        let q = pts[i + 1] - q0;
+        let c = p.cross(q);
+        a2 += c;
+        cx += (p.x + q.x) * c;
+        cy += (p.y + q.y) * c;
+    }
+    let area = 0.5 * a2;
+    if area.is_nan() || area <= 0.0 || !area.is_finite() {
+        return None;
+    }
+    let inv_3a2 = 1.0 / (3.0 * a2);
+    let centroid = o + q0 + Vec2::new(cx * inv_3a2, cy * inv_3a2);
+
+    // Boundary crossing points: vertices where an a-edge meets a b-edge.
+    // Bit i of `changes`: the labels of edges i - 1 and i differ.
+    let mut cross_buf: Stack<Vec2, CAP> = Stack::new();
+    let all = (1u64 << n) - 1; // n <= CAP < 64
+    let labels = poly.on_b & all;
+    let mut changes = labels ^ (((labels << 1) | (labels >> (n - 1))) & all);
+    while changes != 0 {
+        let p = pts[changes.trailing_zeros() as usize];
+        changes &= changes - 1;
+        if !cross_buf.as_slice().contains(&p) {
+            cross_buf.push(p);
+        }
+    }
+    let cross = cross_buf.as_slice();
+    let nc = cross.len();
+    let dc = centroid_b - centroid_a;
+    if nc >= 2 {
+        // Exactly two: the chord. More (the ends of a thin sliver often cross three times, or
+        // deep overlaps of rotated polygons): the farthest-apart pair spans the overlap.
+        let (mut i0, mut i1, mut best) = (0usize, 1usize, (cross[1] - cross[0]).norm2());
+        for i in 0..nc {
+            for j in i + 1..nc {
+                let d2 = (cross[j] - cross[i]).norm2();
+                if d2 > best {
+                    (i0, i1, best) = (i, j, d2);
+                }
+            }
+        }
+        let mut normal = unit((cross[i1] - cross[i0]).perp());
+        if normal != Vec2::ZERO && normal.is_finite() {
+            if normal.dot(dc) < 0.0 {
+                normal = -normal;
+            }
+            let c0 = o + cross[i0];
+            let c1 = o + cross[i1];
+            let mid = o + 0.5 * (cross[i0] + cross[i1]);
+            return Some(Overlap { area, centroid, contact_point: mid, normal, chord: Some((c0, c1)) });
+        }
+    }
+    let mut normal = unit(dc);
+    if normal == Vec2::ZERO || !normal.is_finite() {
+        normal = Vec2::new(1.0, 0.0);
+    }
+    Some(Overlap { area, centroid, contact_point: centroid, normal, chord: None })
+}
+
+
+
+#[cfg(test)]
+pub(crate) mod reference;
+#[cfg(test)]
+mod tests;
