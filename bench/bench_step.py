@@ -47,6 +47,11 @@ def worker(n: int, steps: int, chunks: int, scenario: str) -> dict:
     from hydrofrac import _core
 
     params = dict(SCENARIOS[scenario], nx=n, ny=n, stress_ramp_time=0.05, settle_max_time=0.05)
+    # Large rocks have smaller cells somewhere: keep the default step where it is stable, else
+    # 0.9 of the critical one (reported in the result).
+    dt_critical = _core.critical_dt(dict(params))
+    if dt_critical < 1e-4:
+        params["dt"] = 0.9 * dt_critical
     rss_before = resident_bytes()
     sim = _core.Simulation(params)
     t0 = time.perf_counter()
@@ -69,6 +74,7 @@ def worker(n: int, steps: int, chunks: int, scenario: str) -> dict:
         polygons=sim.n_polygons,
         beams=sim.n_beams,
         threads=int(os.environ.get("RAYON_NUM_THREADS", "0")),
+        dt=sim.dt,
         steps=done,
         scenario=scenario,
         s_per_step=statistics.median(times),

@@ -56,15 +56,28 @@ def load_average() -> str:
         return "unknown"
 
 
+def yade_environment() -> dict:
+    """Our environment without the virtualenv: Yade runs on the system Python, and the venv's
+    numpy/scipy (other versions) break its imports."""
+    env = {k: v for k, v in os.environ.items() if k not in ("VIRTUAL_ENV", "PYTHONPATH", "PYTHONHOME")}
+    venv = os.environ.get("VIRTUAL_ENV")
+    if venv:
+        env["PATH"] = os.pathsep.join(p for p in env.get("PATH", "").split(os.pathsep)
+                                      if not p.startswith(venv))
+    return env
+
+
 def run_yade(script: str, n: int, threads: int, model: str) -> dict | None:
     """One Yade run; its last ``yade N=... ms_per_step=...`` line as a dict, None on failure."""
     steps = YADE_STEPS.get(n, 500)
     with tempfile.TemporaryDirectory() as tmp:  # Yade writes scratch files into its cwd
         cmd = ["yade", "-n", "-x", f"-j{threads}", script, "--n", str(n), "--steps", str(steps),
                "--warmup", "1000", "--model", model]
-        p = subprocess.run(cmd, cwd=tmp, capture_output=True, text=True)
+        p = subprocess.run(cmd, cwd=tmp, capture_output=True, text=True, env=yade_environment())
     lines = [ln for ln in (p.stdout + p.stderr).splitlines() if ln.startswith("yade N=")]
     if not lines:
+        err = (p.stderr.strip().splitlines() or ["no output"])[-1]
+        print(f"# yade {n}x{n} -j{threads} failed: {err}", flush=True)
         return None
     kv = dict(re.findall(r"(\w+)=(\S+)", lines[-1]))
     return dict(n=int(kv["N"]), steps=int(kv["steps"]), ms=float(kv["ms_per_step"]),
@@ -94,15 +107,20 @@ def main() -> None:
     rows = []
     for n in a.sizes:
         for th in a.threads:
-            ours = run_case(n, th, chunks=a.chunks, scenario=a.scenario)
+            try:
+                ours = run_case(n, th, chunks=a.chunks, scenario=a.scenario)
+            except subprocess.CalledProcessError as e:
+                last = (e.stderr or "").strip().splitlines()[-1:] or ["no output"]
+                print(f"# ours {n}x{n} threads {th} failed: {last[0]}", flush=True)
+                continue
             yade = run_yade(a.yade_script, n, th, a.yade_model) if have_yade and n in yade_sizes else None
             rows.append((n, th, ours, yade))
             print(f"# done {n}x{n} threads {th}", file=sys.stderr, flush=True)
     print(f"# load average after: {load_average()}")
     print()
-    print("| N x N | threads | polygons | steps | ms/step | us/polygon-step | bytes/polygon "
+    print("| N x N | threads | polygons | dt (s) | steps | ms/step | us/polygon-step | bytes/polygon "
           "| Yade spheres | Yade steps | Yade ms/step | Yade us/sphere-step | ours / Yade |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     one_thread = {}
     for n, th, r, y in rows:
         us = 1e6 * r["s_per_step"] / r["polygons"]
@@ -110,7 +128,7 @@ def main() -> None:
             one_thread[n] = r["s_per_step"]
         ys = (f"{y['n']} | {y['steps']} | {y['ms']:.3f} | {y['us']:.3f} | {us / y['us']:.2f}" if y
               else "- | - | - | - | -")
-        print(f"| {n}x{n} | {th} | {r['polygons']} | {r['steps']} | {1e3 * r['s_per_step']:.3f} | {us:.3f} | "
+        print(f"| {n}x{n} | {th} | {r['polygons']} | {r['dt']:.2g} | {r['steps']} | {1e3 * r['s_per_step']:.3f} | {us:.3f} | "
               f"{r['bytes_per_polygon']:.0f} | {ys} |")
     speedups = [f"{n}x{n}: {one_thread[n] / r['s_per_step']:.2f}x" for n, th, r, _ in rows
                 if th == 2 and n in one_thread]
