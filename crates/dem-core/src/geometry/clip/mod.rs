@@ -187,7 +187,8 @@ fn clip_half_plane(cur: &Buf, out: &mut Buf, s: &mut [MaybeUninit<f64>; CAP], p0
     if enter == 0 {
         return true; // every vertex outside: nothing left
     }
-    if enter.count_ones() == 1 {
+    // (n < CAP - 1: room for the two crossings, which a convex clip always has.)
+    if enter.count_ones() == 1 && n < CAP - 1 {
         let first = enter.trailing_zeros() as usize;
         let last = leave.trailing_zeros() as usize;
         let kept = inside.count_ones() as usize;
