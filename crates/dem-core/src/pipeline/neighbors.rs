@@ -1,9 +1,14 @@
 //! Neighbour search with a skin (Verlet list over a uniform cell grid): O(N) to rebuild, and
 //! rebuilt only when some polygon (or border element) has moved more than half the skin.
 
+use rayon::prelude::*;
+
 use crate::geometry::Vec2;
 use crate::model::{Bodies, Borders, Topology};
 use crate::physics::contact::characteristic_length;
+
+/// Polygons per task of the parallel rebuild check.
+const MIN_PARALLEL_CHECK: usize = 2048;
 
 /// Candidate pairs and, per polygon, the pairs it belongs to (CSR, fixed order).
 #[derive(Clone, Debug, Default)]
@@ -41,7 +46,8 @@ impl NeighborList {
             return true;
         }
         let half = 0.5 * self.skin;
-        let moved_body = (0..bodies.len()).any(|i| {
+        // In parallel (a yes/no answer: the same at any thread count).
+        let moved_body = (0..bodies.len()).into_par_iter().with_min_len(MIN_PARALLEL_CHECK).any(|i| {
             bodies.active[i]
                 && (bodies.position[i] - self.reference_position[i]).norm()
                     + (bodies.angle[i] - self.reference_angle[i]).abs() * bodies.bounding_radius[i]

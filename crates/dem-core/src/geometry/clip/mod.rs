@@ -287,15 +287,18 @@ pub fn overlap(a: &[Vec2], centroid_a: Vec2, b: &[Vec2], centroid_b: Vec2) -> Op
         return None;
     }
 
+    // Local copies (both fit: na, nb <= MAX_VERTICES <= CAP, checked above).
     let o = a[0];
     let mut bufs = [Buf::new(), Buf::new()];
-    for &p in a {
-        bufs[0].push(p - o, false);
+    for (slot, &p) in bufs[0].p.buf.iter_mut().zip(a) {
+        slot.write(p - o);
     }
+    bufs[0].p.n = na;
     let mut lb_buf: Stack<Vec2, MAX_VERTICES> = Stack::new();
-    for &p in b {
-        lb_buf.push(p - o);
+    for (slot, &p) in lb_buf.buf.iter_mut().zip(b) {
+        slot.write(p - o);
     }
+    lb_buf.n = nb;
     let lb = lb_buf.as_slice();
     let extent = (ahi.x.max(bhi.x) - alo.x.min(blo.x)) + (ahi.y.max(bhi.y) - alo.y.min(blo.y));
     let first = facing_side(lb, centroid_a - o);
