@@ -12,7 +12,7 @@ before and after for the per-stage split of the timed window.
 
 Scenarios: ``tectonic`` (the criterion bench: 69/34.5 MPa borders, column fluid at 50 MPa) and
 ``peer`` (the Yade peer's loads: 10 MPa confinement, 15 MPa in the hole; see
-/work/shared/peers/yade/README.md). Times are medians over the chunks (min in brackets).
+the peer benchmark's README, ``$HYDROFRAC_PEERS/yade/README.md``). Times are medians over the chunks (min in brackets).
 """
 from __future__ import annotations
 

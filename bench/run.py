@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Our step next to Yade's bonded spheres, in one invocation and one table.
 
-    python bench/run.py                          # 25, 50, 100, 200 x 1, 2 threads (~10 min)
+    HYDROFRAC_PEERS=/path/to/peers python bench/run.py   # 25, 50, 100, 200 x 1, 2 threads (~8 min)
     python bench/run.py --sizes 25 50 --threads 1 --yade-model cohfrict
     python bench/run.py --yade-sizes none        # ours only
 
@@ -10,8 +10,8 @@ fluid phase, median of the chunks). Yade: the peer script ``bench_yade_bonded2d.
 of spheres on the same jittered lattice, Delaunay bonds, confinement and a pressurised hole),
 run from a temporary directory as ``yade -n -x -jT SCRIPT --n N --steps S --warmup 1000
 --model M``. Its path: ``--yade-script``, else ``$HYDROFRAC_PEERS/yade/bench_yade_bonded2d.py``
-(``HYDROFRAC_PEERS`` defaults to ``/work/shared/peers``). Yade is skipped with a note when the
-``yade`` command or the script is missing. The ratio is ours per polygon-step over Yade's per
+(the directory holding the peer benchmarks; not part of this repository). Yade is skipped with a
+note when the ``yade`` command or the script is missing. The ratio is ours per polygon-step over Yade's per
 sphere-step at the same lattice side and thread count (below 1: we are cheaper per particle).
 The header gives the machine (CPU model, cores) and the load average before and after.
 """
@@ -34,8 +34,16 @@ YADE_STEPS = {25: 10000, 50: 5000, 100: 2000, 200: 500}
 
 
 def default_yade_script() -> str:
-    peers = os.environ.get("HYDROFRAC_PEERS", "/work/shared/peers")
-    return os.path.join(peers, "yade", "bench_yade_bonded2d.py")
+    peers = os.environ.get("HYDROFRAC_PEERS")
+    return os.path.join(peers, "yade", "bench_yade_bonded2d.py") if peers else ""
+
+
+def shown(path: str) -> str:
+    """The script's path as printed: relative to $HYDROFRAC_PEERS when it lies there."""
+    peers = os.environ.get("HYDROFRAC_PEERS")
+    if peers and path.startswith(peers.rstrip("/") + "/"):
+        return "$HYDROFRAC_PEERS/" + path[len(peers.rstrip("/")) + 1:]
+    return path
 
 
 def cpu_model() -> str:
@@ -102,8 +110,9 @@ def main() -> None:
     print(f"# {time.strftime('%Y-%m-%d %H:%M:%S UTC', time.gmtime())}; {cpu_model()}; "
           f"{os.cpu_count()} logical CPUs; load average before: {load_average()}")
     print(f"# ours: bench/bench_step.py scenario {a.scenario}, median of {a.chunks} chunks; "
-          + (f"Yade: {a.yade_script} --model {a.yade_model}" if have_yade else
-             f"Yade: not run (no `yade` command or no script at {a.yade_script})"), flush=True)
+          + (f"Yade: {shown(a.yade_script)} --model {a.yade_model}" if have_yade else
+             f"Yade: not run (no `yade` command, or no script at '{shown(a.yade_script)}': "
+             "set HYDROFRAC_PEERS or --yade-script)"), flush=True)
     rows = []
     for n in a.sizes:
         for th in a.threads:
