@@ -1,9 +1,14 @@
 //! Neighbour search with a skin (Verlet list over a uniform cell grid): O(N) to rebuild, and
 //! rebuilt only when some polygon (or border element) has moved more than half the skin.
 
+use rayon::prelude::*;
+
 use crate::geometry::Vec2;
 use crate::model::{Bodies, Borders, Topology};
 use crate::physics::contact::characteristic_length;
+
+/// Polygons per task of the parallel rebuild check.
+const MIN_PARALLEL_CHECK: usize = 2048;
 
 /// Candidate pairs and, per polygon, the pairs it belongs to (CSR, fixed order).
 #[derive(Clone, Debug, Default)]
@@ -14,6 +19,9 @@ pub struct NeighborList {
     /// Reference chord length of each pair for the energy-conserving overlap law: the shared
     /// side of neighbours, `L_c` otherwise.
     pub pair_reference_length: Vec<f64>,
+    /// `1/r_i + 1/r_j` of each pair (equal-area radii): the contact stiffness without two
+    /// divisions per pair and step.
+    pub pair_inverse_radius_sum: Vec<f64>,
     /// Pairs of polygon i: `body_pairs[body_pair_start[i]..body_pair_start[i+1]]`, each
     /// `(pair index, i is the second member)`, ascending by pair index.
     pub body_pair_start: Vec<usize>,
@@ -38,7 +46,8 @@ impl NeighborList {
             return true;
         }
         let half = 0.5 * self.skin;
-        let moved_body = (0..bodies.len()).any(|i| {
+        // In parallel (a yes/no answer: the same at any thread count).
+        let moved_body = (0..bodies.len()).into_par_iter().with_min_len(MIN_PARALLEL_CHECK).any(|i| {
             bodies.active[i]
                 && (bodies.position[i] - self.reference_position[i]).norm()
                     + (bodies.angle[i] - self.reference_angle[i]).abs() * bodies.bounding_radius[i]
@@ -108,9 +117,12 @@ impl NeighborList {
             self.pairs.sort_unstable();
         }
         self.pair_reference_length.clear();
+        self.pair_inverse_radius_sum.clear();
         for &(i, j) in &self.pairs {
-            let lc = characteristic_length(bodies.equal_radius[i], bodies.equal_radius[j]);
+            let (ri, rj) = (bodies.equal_radius[i], bodies.equal_radius[j]);
+            let lc = characteristic_length(ri, rj);
             self.pair_reference_length.push(topology.shared_side_length(bodies, i, j).unwrap_or(lc));
+            self.pair_inverse_radius_sum.push(1.0 / ri + 1.0 / rj);
         }
         // Per-polygon CSR of pair memberships.
         self.body_pair_start.clear();
