@@ -32,7 +32,6 @@ pub struct NeighborList {
     reference_position: Vec<Vec2>,
     reference_angle: Vec<f64>,
     reference_border: [f64; 4],
-    pub rebuilds: u64,
 }
 
 impl NeighborList {
@@ -58,7 +57,6 @@ impl NeighborList {
 
     /// Rebuilds the candidate pairs from the current positions.
     pub fn rebuild(&mut self, bodies: &Bodies, borders: &Borders, topology: &Topology) {
-        self.rebuilds += 1;
         let n = bodies.len();
         self.reference_position.clone_from(&bodies.position);
         self.reference_angle.clone_from(&bodies.angle);
