@@ -10,7 +10,6 @@ import pytest
 import hydrofrac as hf
 from hydrofrac.config import CORE_KEYS, PYTHON_ONLY_KEYS, Config, ConfigError, load_config, save_config
 
-PARAMS_RS = Path(__file__).resolve().parents[1] / "crates/dem-core/src/model/params.rs"
 
 
 def test_defaults_are_table_one():
@@ -24,30 +23,27 @@ def test_defaults_are_table_one():
     assert c.t_end is None and c.target_volume is None and c.hole is None
 
 
-def test_defaults_match_the_rust_params():
-    """Every numeric default in Params::default() equals the Config default."""
-    text = PARAMS_RS.read_text()
-    body = text[text.index("impl Default for Params"):]
-    body = body[:body.index("\n}\n")]
-    found = dict(re.findall(r"^\s+(\w+): ([-\w.]+),\s*$", body, flags=re.M))
-    assert len(found) > 30
+def test_defaults_match_the_core_params():
+    """Every Config default equals the core's own default (``Params::default()``, exported by
+    the core), and every core parameter is a Config field."""
+    from hydrofrac import _core
+
+    core = _core.default_params()
+    assert len(core) > 40
     c = Config()
-    for name, literal in found.items():
+    assert set(core) <= set(Config.model_fields), set(core) - set(Config.model_fields)
+    lattice = {"nx", "ny", "cell", "seed", "jitter"}  # the tessellation's, not Params'
+    assert set(core) == set(CORE_KEYS) - lattice
+    for name, default in core.items():
         value = getattr(c, name)
         if name == "threshold_seed":  # None in Python: the rock's seed, whose default it is
-            assert value is None and literal == str(c.seed), name
-            continue
-        if literal in ("true", "false"):
-            assert value is (literal == "true"), name
-        elif literal == "None":
-            assert value is None, name
-        elif literal == "f64::INFINITY":
+            assert value is None and default == c.seed, name
+        elif isinstance(default, float) and math.isinf(default):
             assert value is None and c.core_params()[name] == math.inf, name
-        elif "::" in literal:  # an enum: the config spells the variant in snake case
-            snake = re.sub(r"(?<!^)(?=[A-Z])", "_", literal.split("::")[1]).lower()
-            assert value == snake, name
+        elif isinstance(value, tuple):
+            assert value == tuple(default), name
         else:
-            assert value == pytest.approx(float(literal), rel=0, abs=0), name
+            assert value == default and type(value) is type(default), name
 
 
 def test_every_field_has_a_description():

@@ -163,3 +163,7 @@ def damping_for_restitution(e: float, speed: float, params: dict) -> float:
     """The C that gives restitution ``e`` at ``speed``."""
 
 def critical_dt(params: dict) -> float: ...
+
+def default_params() -> dict[str, Any]:
+    """The core's default parameters (``Params::default()``) by config name; ``inf`` for no
+    limit, None for unset options."""

@@ -138,6 +138,29 @@ fn rows_to_array<'py, const W: usize>(py: Python<'py>, rows: &[[f64; W]]) -> Bou
 mod simulation;
 
 /// Voronoi tessellation of the jittered lattice: (sites (N, 2), list of CCW (k, 2) cells).
+/// Every core parameter by its config name, as Python values.
+pub(crate) fn params_dict<'py>(py: Python<'py>, params: &Params) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    for (name, v) in params.values() {
+        match v {
+            Value::Float(x) => d.set_item(name, x)?,
+            Value::Int(x) => d.set_item(name, x)?,
+            Value::Bool(x) => d.set_item(name, x)?,
+            Value::Str(s) => d.set_item(name, s)?,
+            Value::Point(p) => d.set_item(name, (p[0], p[1]))?,
+            Value::Null => d.set_item(name, py.None())?,
+        }
+    }
+    Ok(d)
+}
+
+/// The core's defaults (`Params::default()`), by config name: the one source the Python
+/// Config's defaults are checked against.
+#[pyfunction]
+fn default_params(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+    params_dict(py, &Params::default())
+}
+
 #[pyfunction]
 #[pyo3(signature = (nx, ny, cell, seed, jitter = 1.0))]
 fn tessellate<'py>(py: Python<'py>, nx: i64, ny: i64, cell: f64, seed: u64, jitter: f64) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyList>)> {
@@ -245,5 +268,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(restitution, m)?)?;
     m.add_function(wrap_pyfunction!(damping_for_restitution, m)?)?;
     m.add_function(wrap_pyfunction!(critical_dt, m)?)?;
+    m.add_function(wrap_pyfunction!(default_params, m)?)?;
     Ok(())
 }

@@ -558,17 +558,6 @@ impl PySimulation {
 
     /// The parameters as a dict (core names).
     fn params<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let d = PyDict::new(py);
-        for (name, v) in self.sim.params().values() {
-            match v {
-                Value::Float(x) => d.set_item(name, x)?,
-                Value::Int(x) => d.set_item(name, x)?,
-                Value::Bool(x) => d.set_item(name, x)?,
-                Value::Str(s) => d.set_item(name, s)?,
-                Value::Point(p) => d.set_item(name, (p[0], p[1]))?,
-                Value::Null => d.set_item(name, py.None())?,
-            }
-        }
-        Ok(d)
+        crate::params_dict(py, self.sim.params())
     }
 }
