@@ -347,3 +347,16 @@ def test_seed_statistics_mean_and_standard_error():
     assert stats["mean"].tolist() == pytest.approx([1.2, 1.1])
     assert stats["stderr"].iloc[0] == pytest.approx(0.2 / math.sqrt(3))  # sample std 0.2
     assert math.isnan(stats["stderr"].iloc[1])
+
+
+def test_seed_statistics_per_series():
+    from hydrofrac.sweep_plots import seed_statistics
+
+    summary = pd.DataFrame({"status": ["ok"] * 6, "nx": [10, 10, 20, 20, 10, 10],
+                            "dist": ["a", "a", "a", "a", "b", "b"],
+                            "fractal_dimension": [1.0, 1.2, 1.3, 1.5, 2.0, 2.0]})
+    stats = seed_statistics(summary, "nx", "fractal_dimension", ["dist"])
+    assert stats[["dist", "nx"]].values.tolist() == [["a", 10], ["a", 20], ["b", 10]]
+    assert stats["mean"].tolist() == pytest.approx([1.1, 1.4, 2.0])
+    assert stats["stderr"].iloc[0] == pytest.approx(np.std([1.0, 1.2], ddof=1) / np.sqrt(2))
+    assert stats["n"].tolist() == [2, 2, 2]

@@ -22,10 +22,11 @@ def _mpa(p: float) -> str:
 
 
 def _extent_ratio(res: Any) -> float:
-    """x extent over y extent of the broken beams' sides at the end (analysis.anisotropy)."""
+    """x extent over y extent of the fluid-filled fracture at the end (analysis.anisotropy;
+    dry beams broken far from the fluid are not part of the hydraulic fracture)."""
     from .analysis import anisotropy
 
-    return anisotropy(res)
+    return anisotropy(res, source="fluid")
 
 
 def _n_broken(res: Any) -> int:
@@ -45,7 +46,7 @@ def metric_shape(results: list) -> str:
     res = results[0]
     if _n_broken(res) == 0:
         return _no_break(res)
-    return (f"x/y extent of the broken sides {_extent_ratio(res):.2f}; {_n_broken(res)} broken "
+    return (f"x/y extent of the fluid-filled fracture {_extent_ratio(res):.2f}; {_n_broken(res)} broken "
             f"beams; stopped at {_t_last(res):.4g} s ({res.stop_reason or 'end of run'})")
 
 

@@ -41,7 +41,7 @@ __all__ = ["sweep", "SweepSpec", "SweepPoint", "SweepResult", "SweepError", "loa
 
 PathLike = Union[str, os.PathLike]
 SWEEP_KEYS = ("name", "description", "scenario", "seeds", "set", "grid", "plot")
-PLOT_KEYS = ("x", "y", "x_over", "xlabel", "ylabel", "title", "reference", "reference_label")
+PLOT_KEYS = ("x", "y", "series", "x_over", "xlabel", "ylabel", "title", "reference", "reference_label")
 RESULT_COLUMNS = ("n_broken", "fracture_area", "peak_pressure", "breakdown_time",
                   "fractal_dimension", "anisotropy", "efficiency", "wall_time_s")
 RESERVED_KEYS = {"seed": "give the seeds in the top-level `seeds` list",
@@ -265,6 +265,10 @@ def _parse_plot(plot: Any, grid_keys: list[str]) -> dict[str, Any]:
         if key == "reference":
             if not isinstance(value, list) or not all(isinstance(v, (int, float)) for v in value):
                 raise SweepError(f"plot.reference: must be a list of numbers, got {value!r}", key)
+        elif key == "series":
+            if not isinstance(value, list) or not value or not all(v in grid_keys for v in value):
+                raise SweepError(f"plot.series: must be a list of grid keys ({', '.join(grid_keys)}), "
+                                 f"got {value!r}", key)
         elif not isinstance(value, str):
             raise SweepError(f"plot.{key}: must be a string, got {value!r}", key)
     for key in ("x", "y"):
@@ -345,7 +349,9 @@ def point_metrics(res) -> dict[str, float]:
     out["fracture_area"] = float(last["V"]) / res.config.thickness
     out["peak_pressure"] = float(history["p"].max())
     out["breakdown_time"] = analysis.breakdown_time(res)
-    out["anisotropy"] = analysis.anisotropy(res)
+    # The fluid-filled fracture: dry beams broken far from it (corners under high stress) are
+    # not part of the hydraulic fracture (docs/CALIBRATION.md, Figs. 8-9).
+    out["anisotropy"] = analysis.anisotropy(res, source="fluid")
     if res.snapshots and len(res.snapshots[-1].boundary) >= 3:
         try:
             out["fractal_dimension"] = float(analysis.box_counting_dimension(

@@ -24,33 +24,40 @@ LABELS = {"nx": "polygons per side (array nx x nx)", "n_broken": "broken beams",
           "wall_time_s": "wall time per run (s)"}
 
 
-def seed_statistics(summary: pd.DataFrame, x: str, y: str) -> pd.DataFrame:
-    """Per value of ``x``: mean of ``y`` over the ``ok`` points with a finite ``y``, its
-    standard error (sample std / sqrt(n); NaN for n = 1) and n. Sorted by ``x``."""
+def seed_statistics(summary: pd.DataFrame, x: str, y: str, series: Sequence[str] = ()) -> pd.DataFrame:
+    """Per value of ``x`` (and of the ``series`` keys): mean of ``y`` over the ``ok`` points
+    with a finite ``y``, its standard error (sample std / sqrt(n); NaN for n = 1) and n.
+    Sorted by the series keys, then ``x``."""
     values = summary[y].astype(float)
     ok = summary.assign(**{y: values})[(summary["status"] == "ok") & np.isfinite(values)]
-    grouped = ok.groupby(x)[y]
+    keys = [*series, x]
+    grouped = ok.groupby(keys)[y]
     stats = pd.DataFrame({"mean": grouped.mean(), "stderr": grouped.std(ddof=1) / np.sqrt(grouped.count()),
                           "n": grouped.count()})
-    return stats.reset_index().sort_values(x).reset_index(drop=True)
+    return stats.reset_index().sort_values(keys).reset_index(drop=True)
 
 
 @_styled
 def sweep_figure(summary: pd.DataFrame, x: str, y: str, x_over: float = 1.0,
                  xlabel: Optional[str] = None, ylabel: Optional[str] = None,
                  title: Optional[str] = None, reference: Sequence[float] = (),
-                 reference_label: Optional[str] = None) -> Figure:
-    """``y`` (mean +- stderr over seeds) against ``x`` / ``x_over``; horizontal dashed lines at
-    ``reference`` (e.g. the 1.44 and 1.39 of Ref. [11] in Fig. 6). The number of seeds behind
-    each point is written beside it."""
-    stats = seed_statistics(summary, x, y)
+                 reference_label: Optional[str] = None, series: Sequence[str] = ()) -> Figure:
+    """``y`` (mean +- stderr over seeds) against ``x`` / ``x_over``, one line per combination of
+    the ``series`` keys; horizontal dashed lines at ``reference`` (e.g. the 1.44 and 1.39 of
+    Ref. [11] in Fig. 6). The number of seeds behind each point is written beside it."""
+    stats = seed_statistics(summary, x, y, series)
     fig, (ax,) = _new_figure(figsize=(5.6, 4.4))
-    xs = stats[x].to_numpy(dtype=float) / x_over
-    ax.errorbar(xs, stats["mean"], yerr=np.nan_to_num(stats["stderr"].to_numpy(dtype=float)),
-                fmt="o-", color="C0", capsize=3, label="mean $\\pm$ standard error")
-    for xv, yv, n in zip(xs, stats["mean"], stats["n"]):
-        ax.annotate(f"n={n}", (xv, yv), textcoords="offset points", xytext=(5, -12), fontsize=8,
-                    color="0.35")
+    groups = stats.groupby(list(series), sort=False) if series else [((), stats)]
+    for k, (key, part) in enumerate(groups):
+        key = key if isinstance(key, tuple) else (key,)
+        name = " ".join(str(v) for v in key)  # the values only: the keys go in the legend title
+        xs = part[x].to_numpy(dtype=float) / x_over
+        ax.errorbar(xs, part["mean"], yerr=np.nan_to_num(part["stderr"].to_numpy(dtype=float)),
+                    fmt="o-", color=f"C{k}", capsize=3,
+                    label=name or "mean $\\pm$ standard error")
+        for xv, yv, n in zip(xs, part["mean"], part["n"]):
+            ax.annotate(f"n={n}", (xv, yv), textcoords="offset points", xytext=(5, -12), fontsize=8,
+                        color="0.35")
     for k, level in enumerate(reference):
         ax.axhline(level, color="k", ls="--", lw=1,
                    label=(reference_label or "reference") if k == 0 else None)
@@ -59,7 +66,7 @@ def sweep_figure(summary: pd.DataFrame, x: str, y: str, x_over: float = 1.0,
     if title:
         ax.set_title(title)
     ax.grid(alpha=0.3)
-    ax.legend(loc="best")
+    ax.legend(loc="best", fontsize=8, title=", ".join(series) if series else None, title_fontsize=8)
     return fig
 
 
@@ -75,7 +82,7 @@ def plot_sweep(result: Any, path: Optional[Union[str, os.PathLike]] = None) -> O
     x_over = float(getattr(result.spec.base, over_key)) if over_key else 1.0
     if not math.isfinite(x_over) or x_over == 0:
         raise ValueError(f"plot.x_over: {over_key} is {x_over:g} in the base config; cannot divide by it")
-    if not len(seed_statistics(result.summary, x, y)):
+    if not len(seed_statistics(result.summary, x, y, plot.get("series", ()))):
         return None
     fig = sweep_figure(result.summary, x, y, x_over=x_over, **plot)
     target = Path(path) if path is not None else Path(result.out_dir) / f"{y}_vs_{x}.png"
