@@ -366,9 +366,16 @@ pub fn overlap(a: &[Vec2], centroid_a: Vec2, b: &[Vec2], centroid_b: Vec2) -> Op
             cross_buf.push(p);
         }
     }
-    let cross = cross_buf.as_slice();
+    finish_overlap(o, area, centroid, cross_buf.as_slice(), centroid_b - centroid_a)
+}
+
+/// The overlap from its area, centroid and boundary crossing points (relative to `o`; `dc` is
+/// the line of centroids a -> b): the chord between the two crossings farthest apart, its normal
+/// towards b and its midpoint; with fewer than two crossings (containment, identical polygons)
+/// the normal along the line of centroids at the overlap's centroid. Shared with the
+/// reference clip so that both decide the chord the same way.
+pub(super) fn finish_overlap(o: Vec2, area: f64, centroid: Vec2, cross: &[Vec2], dc: Vec2) -> Option<Overlap> {
     let nc = cross.len();
-    let dc = centroid_b - centroid_a;
     if nc >= 2 {
         // Exactly two: the chord. More (the ends of a thin sliver often cross three times, or
         // deep overlaps of rotated polygons): the farthest-apart pair spans the overlap.

@@ -179,33 +179,5 @@ pub fn overlap_reference(a: &[Vec2], centroid_a: Vec2, b: &[Vec2], centroid_b: V
             }
         }
     }
-    let dc = centroid_b - centroid_a;
-    if nc >= 2 {
-        // Exactly two: the chord. More (the ends of a thin sliver often cross three times, or
-        // deep overlaps of rotated polygons): the farthest-apart pair spans the overlap.
-        let (mut i0, mut i1, mut best) = (0usize, 1usize, (cross[1] - cross[0]).norm2());
-        for i in 0..nc {
-            for j in i + 1..nc {
-                let d2 = (cross[j] - cross[i]).norm2();
-                if d2 > best {
-                    (i0, i1, best) = (i, j, d2);
-                }
-            }
-        }
-        let mut normal = unit((cross[i1] - cross[i0]).perp());
-        if normal != Vec2::ZERO && normal.is_finite() {
-            if normal.dot(dc) < 0.0 {
-                normal = -normal;
-            }
-            let c0 = o + cross[i0];
-            let c1 = o + cross[i1];
-            let mid = o + 0.5 * (cross[i0] + cross[i1]);
-            return Some(Overlap { area, centroid, contact_point: mid, normal, chord: Some((c0, c1)) });
-        }
-    }
-    let mut normal = unit(dc);
-    if normal == Vec2::ZERO || !normal.is_finite() {
-        normal = Vec2::new(1.0, 0.0);
-    }
-    Some(Overlap { area, centroid, contact_point: centroid, normal, chord: None })
+    super::finish_overlap(o, area, centroid, &cross[..nc], centroid_b - centroid_a)
 }
