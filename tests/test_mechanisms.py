@@ -140,7 +140,7 @@ def test_quasi_static_follows_the_dynamic_ramp_in_far_fewer_steps():
     assert np.array_equal(dyn["t"].to_numpy(), qs["t"].to_numpy())
     # Eq. (14) with the rock at rest: p = rho_f g (q t - V) / S in both, to 1e-3 of p.
     assert np.allclose(qs["p"], dyn["p"], rtol=1e-3, atol=1e3)
-    # The opening follows the load with a lag bounded by the force tolerance (1e-2 of the load
+    # The opening follows the load with a lag bounded by the force tolerance (5e-3 of the load
     # scale): measured 3 % of the final opening here; asserted within 5 % at every record.
     assert np.allclose(qs["V"], dyn["V"], rtol=0, atol=0.05 * dyn["V"].max())
     # The point of it: 20 s of fluid time in a small fraction of the steps.
@@ -173,4 +173,5 @@ def test_profile_table_lists_every_stage_in_step_order():
     assert names[:2] == ["drift", "neighbors"] and names[-1] == "stop_rules"
     seconds = [float(line.split()[1]) for line in table[2:-1]]
     assert all(s >= 0 for s in seconds) and sum(seconds) > 0
-    assert float(table[-1].split()[1]) == pytest.approx(sum(seconds), abs=2e-3)
+    # Printed to 1 ms: the rounded rows and the rounded total differ by at most half a ms each.
+    assert float(table[-1].split()[1]) == pytest.approx(sum(seconds), abs=5e-4 * (len(seconds) + 1))

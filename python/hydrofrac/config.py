@@ -126,7 +126,7 @@ class Config(BaseModel):
     quasi_static_max_speedup: int = _f(1000, "Largest fluid-time step of the quasi-static loading (dt)",
                                        ge=1, le=1_000_000)
     quasi_static_force_tolerance: float = _f(
-        1e-2, "The rock is at rest while every net polygon force is below this fraction of the load "
+        5e-3, "The rock is at rest while every net polygon force is below this fraction of the load "
         "scale (pressure or stress x mean polygon size x h) (-)", gt=0)
     quasi_static_quiet_steps: int = _f(200, "Steps without a break before the fluid clock may speed "
                                        "up (steps)", ge=0)

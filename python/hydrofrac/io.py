@@ -332,7 +332,8 @@ def write_checkpoint(path: PathLike, core_bytes: bytes, config: Config, history_
                 else:
                     hist.create_dataset(col, data=np.array(values, dtype=float))
             write_snapshots(run.create_group("snapshots"), snapshots)
-            f.attrs["digest"] = _digest(f)
+        # The seal (a SHA-256 of the whole HDF5 part, hashed in C) covers every byte; it replaces
+        # the per-dataset digest of earlier files, which hashed element by element in Python.
         _seal(Path(tmp))
     return path
 
@@ -365,7 +366,7 @@ def _check_seal(path: Path) -> None:
 
 def _digest(f: Any) -> str:
     """SHA-256 over every dataset and attribute of an open HDF5 file (names, dtypes, values),
-    except the ``digest`` attribute itself: a damaged byte anywhere in the data is detected."""
+    except the ``digest`` attribute itself: the check of files written before the seal."""
     import hashlib
 
     h = hashlib.sha256()

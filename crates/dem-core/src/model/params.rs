@@ -324,7 +324,7 @@ impl Default for Params {
             stop_at_breakthrough: true,
             loading: Loading::Dynamic,
             quasi_static_max_speedup: 1000,
-            quasi_static_force_tolerance: 1e-2,
+            quasi_static_force_tolerance: 5e-3,
             quasi_static_quiet_steps: 200,
         }
     }
