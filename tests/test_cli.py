@@ -181,8 +181,10 @@ def test_cli_run_quick_produces_loadable_files(real_core, tmp_path):
 
 def test_sigint_leaves_a_loadable_checkpoint(real_core, tmp_path):
     out = tmp_path / "run"
+    # Dynamic loading: quasi-static, the quiet fragmented rock would race through fluid time and
+    # pile up a snapshot every 0.05 s to write on the way out.
     proc = subprocess.Popen([sys.executable, "-m", "hydrofrac.cli", "run", "quick", "--out", str(out),
-                             "--quiet", "--set", "t_end=1e6", "--set", "stop_at_breakthrough=false"],
+                             "--quiet", "--set", "t_end=1e6", "--set", "stop_at_breakthrough=false", "--set", "loading=\"dynamic\""],
                             env=cli_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.time() + 120
     while not (out / "config.toml").is_file() and time.time() < deadline and proc.poll() is None:

@@ -213,7 +213,7 @@ def test_too_many_polygons_for_the_memory_are_refused_up_front(cli, monkeypatch)
 def test_sigterm_writes_a_checkpoint_and_the_history(real_core, tmp_path):
     out = tmp_path / "run"
     proc = subprocess.Popen([sys.executable, "-m", "hydrofrac.cli", "run", "quick", "--out", str(out),
-                             "--quiet", "--set", "t_end=1e6", "--set", "stop_at_breakthrough=false",
+                             "--quiet", "--set", "t_end=1e6", "--set", "stop_at_breakthrough=false", "--set", "loading=\"dynamic\"",
                              "--set", "checkpoint_every=1e5"],
                             env=cli_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.time() + 120
