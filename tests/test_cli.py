@@ -185,7 +185,10 @@ def test_sigint_leaves_a_loadable_checkpoint(real_core, tmp_path):
     # pile up a snapshot every 0.05 s to write on the way out.
     proc = subprocess.Popen([sys.executable, "-m", "hydrofrac.cli", "run", "quick", "--out", str(out),
                              "--quiet", "--set", "t_end=1e6", "--set", "stop_at_breakthrough=false", "--set", "loading=\"dynamic\""],
-                            env=cli_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            env=cli_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            # As in a terminal: a suite started in the background inherits an
+                            # ignored SIGINT, and Python then installs no KeyboardInterrupt.
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.time() + 120
     while not (out / "config.toml").is_file() and time.time() < deadline and proc.poll() is None:
         time.sleep(0.1)
