@@ -175,3 +175,18 @@ def test_profile_table_lists_every_stage_in_step_order():
     assert all(s >= 0 for s in seconds) and sum(seconds) > 0
     # Printed to 1 ms: the rounded rows and the rounded total differ by at most half a ms each.
     assert float(table[-1].split()[1]) == pytest.approx(sum(seconds), abs=5e-4 * (len(seconds) + 1))
+
+
+def test_force_stages_report_their_energies_by_name():
+    """The force stages (beams, overlaps, border elements, fluid pressure) each keep their own
+    energy; the read-outs are their sums."""
+    sim = hf.Simulation(hf.scenario("fig8c-cal").replace(nx=6, ny=6))
+    sim.step(3000)
+    energies = sim.stage_energies()
+    assert list(energies) == ["beam_forces", "overlap_contacts", "border_elements", "fluid_pressure"]
+    assert energies["border_elements"] > 0 and energies["overlap_contacts"] > 0  # confined rock
+    assert energies["fluid_pressure"] == 0.0
+    assert energies["beam_forces"] == sim.beam_energy
+    assert sum(energies.values()) == pytest.approx(sim.elastic_energy, rel=1e-12)
+    times = list(sim.stage_times())
+    assert times[2:6] == list(energies) and times[6] == "kick"

@@ -109,6 +109,8 @@ class Simulation:
     def border_polygons(self) -> list[F64]: ...
     def stage_times(self) -> dict[str, float]:
         """Seconds spent in each named stage of the step so far."""
+    def stage_energies(self) -> dict[str, float]:
+        """Energy (J) of each force stage at the current positions, by name."""
     def set_fixed(self, i: int, fixed: bool) -> None:
         """Clamp polygon i (its x, y, theta stay put)."""
     def set_external_load(self, i: int, fx: float, fy: float, torque: float) -> None: ...

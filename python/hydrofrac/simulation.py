@@ -271,6 +271,11 @@ class Simulation:
         """Seconds spent in each named stage of the step so far."""
         return self._sim.stage_times()
 
+    def stage_energies(self) -> dict[str, float]:
+        """Energy (J) of each force stage at the current positions: beam strain energy,
+        overlap-energy estimates of the contacts and border elements (0 for the fluid pressure)."""
+        return self._sim.stage_energies()
+
     def cut(self, x0: float, y0: float, x1: float, y1: float) -> int:
         """Pre-cut a crack along the segment (x0, y0)-(x1, y1): removes every intact beam whose
         line of centres crosses it (the beams a crack along the segment would break; not counted

@@ -32,7 +32,7 @@ fn main() {
         let el = t.elapsed().as_secs_f64() / per as f64;
         total += el;
         best = best.min(el);
-        let named = sim.timers.named();
+        let named = sim.stage_times();
         if best_stage.is_empty() {
             best_stage = named.iter().map(|&(k, _)| (k, f64::INFINITY)).collect();
         }

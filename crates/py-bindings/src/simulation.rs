@@ -1,7 +1,6 @@
 //! The `Simulation` class: a handle on `dem_core::Simulation`.
 
 use dem_core::geometry::voronoi;
-use dem_core::model::Value;
 use dem_core::pipeline::Phase;
 use dem_core::Simulation;
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2};
@@ -464,8 +463,19 @@ impl PySimulation {
     /// Seconds spent in each named stage.
     fn stage_times<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
-        for (name, s) in self.sim.timers.named() {
+        for (name, s) in self.sim.stage_times() {
             d.set_item(name, s)?;
+        }
+        Ok(d)
+    }
+
+    /// Energy of each force stage's last evaluation (J), by name.
+    fn stage_energies<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let sim = &mut self.sim;
+        guarded(|| Ok(sim.elastic_energy()))?;
+        let d = PyDict::new(py);
+        for (name, e) in self.sim.stage_energies() {
+            d.set_item(name, e)?;
         }
         Ok(d)
     }

@@ -10,7 +10,7 @@ use crate::physics::contact::characteristic_length;
 /// Polygons per task of the parallel rebuild check.
 const MIN_PARALLEL_CHECK: usize = 2048;
 
-/// Candidate pairs and, per polygon, the pairs it belongs to (CSR, fixed order).
+/// Candidate pairs (sorted) and the polygons near each border element.
 #[derive(Clone, Debug, Default)]
 pub struct NeighborList {
     pub skin: f64,
@@ -22,10 +22,6 @@ pub struct NeighborList {
     /// `1/r_i + 1/r_j` of each pair (equal-area radii): the contact stiffness without two
     /// divisions per pair and step.
     pub pair_inverse_radius_sum: Vec<f64>,
-    /// Pairs of polygon i: `body_pairs[body_pair_start[i]..body_pair_start[i+1]]`, each
-    /// `(pair index, i is the second member)`, ascending by pair index.
-    pub body_pair_start: Vec<usize>,
-    pub body_pairs: Vec<(usize, bool)>,
     /// Polygons near each border element's inner face, ascending, with their reference chord
     /// length (their side on that domain edge, `L_c` otherwise).
     pub border_candidates: [Vec<(usize, f64)>; 4],
@@ -121,25 +117,6 @@ impl NeighborList {
             let lc = characteristic_length(ri, rj);
             self.pair_reference_length.push(topology.shared_side_length(bodies, i, j).unwrap_or(lc));
             self.pair_inverse_radius_sum.push(1.0 / ri + 1.0 / rj);
-        }
-        // Per-polygon CSR of pair memberships.
-        self.body_pair_start.clear();
-        self.body_pair_start.resize(n + 1, 0);
-        for &(i, j) in &self.pairs {
-            self.body_pair_start[i + 1] += 1;
-            self.body_pair_start[j + 1] += 1;
-        }
-        for i in 0..n {
-            self.body_pair_start[i + 1] += self.body_pair_start[i];
-        }
-        let mut fill = self.body_pair_start.clone();
-        self.body_pairs.clear();
-        self.body_pairs.resize(self.body_pair_start[n], (0, false));
-        for (p, &(i, j)) in self.pairs.iter().enumerate() {
-            self.body_pairs[fill[i]] = (p, false);
-            fill[i] += 1;
-            self.body_pairs[fill[j]] = (p, true);
-            fill[j] += 1;
         }
         for s in 0..4 {
             self.border_candidates[s].clear();

@@ -5,8 +5,9 @@
 //!
 //! 1. `drift` — positions from the half-step velocities (velocity Verlet, Eq. (7));
 //! 2. `neighbors` — the Verlet list, rebuilt only when something moved half a skin;
-//! 3. force stages at the new positions: `beam_forces` (Eq. 2), `overlap_contacts` (Eq. 5),
-//!    `border_elements` (tectonic stress), `fluid_pressure` (Eq. 8);
+//! 3. the force stages at the new positions (pipeline::forces, each timed under its name):
+//!    `beam_forces` (Eq. 2), `overlap_contacts` (Eq. 5), `border_elements` (tectonic stress),
+//!    `fluid_pressure` (Eq. 8);
 //! 4. `kick` — velocities from the new forces, with the damping of Eq. (6);
 //! 5. `breaking` — Eq. (4) on the strains of the force stage (physics::breaking);
 //! 6. `fluid_region` — the fluid enters newly broken connected sides; boundary walk; V;
@@ -20,7 +21,7 @@
 //! Breaking follows the kick so that a break acts from the next step's forces on, and the
 //! pressure law follows the leak-off so that Eq. (14) sees this step's V_lost.
 
-use super::forces::{self, BeamIncidence, ForceScratch};
+use super::forces::{EnergyKind, ForceStage, ForceStages, ForceWorld};
 use super::integrate;
 use super::loading::FluidClock;
 use super::neighbors::NeighborList;
@@ -99,8 +100,7 @@ pub struct Simulation {
     pub neighbors: NeighborList,
     pub timers: StageTimers,
     pub critical_dt: f64,
-    incidence: BeamIncidence,
-    scratch: ForceScratch,
+    forces: ForceStages,
     /// Mean polygon size sqrt(area) (m): with the load it makes the force scale of the
     /// quasi-static loading's rest test.
     mean_size: f64,
@@ -137,7 +137,6 @@ impl Simulation {
         } else {
             None
         };
-        let incidence = BeamIncidence::build(model.bodies.len(), &model.beams);
         let settling = model.borders.any_loaded();
         let mut sim = Simulation {
             state: RunState {
@@ -166,8 +165,7 @@ impl Simulation {
             neighbors: NeighborList::new(skin),
             timers: StageTimers::default(),
             critical_dt,
-            incidence,
-            scratch: ForceScratch::default(),
+            forces: ForceStages::standard(),
             mean_size,
             leakoff,
             model,
@@ -257,32 +255,53 @@ impl Simulation {
         out
     }
 
-    /// Forces of the current positions: neighbour list, beams, overlaps, borders, pressure.
+    /// Forces of the current positions: the neighbour list, then the force stages.
     fn compute_forces(&mut self) {
-        let ramp = self.stress_ramp();
+        let stress_ramp = self.stress_ramp();
+        let bonds_formed = !(self.state.phase == Phase::Settling && self.model.params.bond_rest_state == BondRestState::Settled);
         let m = &mut self.model;
-        let (neighbors, scratch, timers) = (&mut self.neighbors, &mut self.scratch, &mut self.timers);
-        timers.time(Stage::Neighbors, || {
+        let neighbors = &mut self.neighbors;
+        self.timers.time(Stage::Neighbors, || {
             if neighbors.needs_rebuild(&m.bodies, &m.borders) {
                 neighbors.rebuild(&m.bodies, &m.borders, &m.topology);
             }
         });
-        forces::reset_forces(&mut m.bodies);
-        let bonds_formed = !(self.state.phase == Phase::Settling && m.params.bond_rest_state == BondRestState::Settled);
-        if bonds_formed {
-            timers.time(Stage::BeamForces, || forces::beam_forces(&mut m.bodies, &mut m.beams, &self.incidence, scratch));
-        }
-        timers.time(Stage::OverlapContacts, || forces::overlap_contacts(&mut m.bodies, &m.params, neighbors, scratch));
-        let border_energy = timers.time(Stage::BorderElements, || {
-            forces::border_elements(&mut m.bodies, &mut m.borders, &m.params, neighbors, ramp)
-        });
-        let (region, p) = (&self.region, self.state.pressure);
-        timers.time(Stage::FluidPressure, || {
-            forces::fluid_pressure(&mut m.bodies, &m.topology, region, p, m.params.thickness)
-        });
-        self.state.beam_energy = scratch.beam_energy;
-        self.state.contact_energy = scratch.contact_energy + border_energy;
+        // The forces are written apart from the rest of the polygons' state the stages read.
+        let (mut force, mut torque) = (std::mem::take(&mut m.bodies.force), std::mem::take(&mut m.bodies.torque));
+        let mut world = ForceWorld {
+            bodies: &m.bodies,
+            beams: &mut m.beams,
+            borders: &mut m.borders,
+            params: &m.params,
+            topology: &m.topology,
+            neighbors: &self.neighbors,
+            region: &self.region,
+            pressure: self.state.pressure,
+            stress_ramp,
+            bonds_formed,
+        };
+        self.forces.compute(&mut world, &mut force, &mut torque);
+        (m.bodies.force, m.bodies.torque) = (force, torque);
+        self.state.beam_energy = self.forces.energy_of(EnergyKind::Strain);
+        self.state.contact_energy = self.forces.energy_of(EnergyKind::Overlap);
         self.state.forces_stale = false;
+    }
+
+    /// Adds a force law after the standard ones (pipeline::forces): it acts from the next force
+    /// evaluation on. A checkpoint stores no stages: a restored simulation has the standard ones.
+    pub fn register_force_stage(&mut self, stage: Box<dyn ForceStage>) {
+        self.forces.push(stage);
+        self.state.forces_stale = true;
+    }
+
+    /// (name, seconds) of every stage of the step, in order (the force stages by name).
+    pub fn stage_times(&self) -> Vec<(&'static str, f64)> {
+        self.timers.named(&self.forces.named_seconds())
+    }
+
+    /// (name, J) of the energy of every force stage's last evaluation.
+    pub fn stage_energies(&self) -> Vec<(&'static str, f64)> {
+        self.forces.named_energies()
     }
 
     /// Fraction of the border load applied now.

@@ -25,10 +25,8 @@ macro_rules! stages {
 stages! {
     Drift => "drift",
     Neighbors => "neighbors",
-    BeamForces => "beam_forces",
-    OverlapContacts => "overlap_contacts",
-    BorderElements => "border_elements",
-    FluidPressure => "fluid_pressure",
+    // The registered force stages (pipeline::forces::ForceStages), each timed under its own name.
+    Forces => "forces",
     Kick => "kick",
     Breaking => "breaking",
     FluidRegion => "fluid_region",
@@ -54,8 +52,17 @@ impl StageTimers {
         out
     }
 
-    /// (name, seconds) of every stage, in step order.
-    pub fn named(&self) -> Vec<(&'static str, f64)> {
-        Stage::ALL.iter().map(|&s| (s.name(), self.seconds[s as usize])).collect()
+    /// (name, seconds) of every stage, in step order, with the force stages' own entries in
+    /// place of `Stage::Forces`.
+    pub fn named(&self, force_stages: &[(&'static str, f64)]) -> Vec<(&'static str, f64)> {
+        let mut out = Vec::with_capacity(Stage::COUNT + force_stages.len());
+        for &s in Stage::ALL {
+            if s == Stage::Forces {
+                out.extend_from_slice(force_stages);
+            } else {
+                out.push((s.name(), self.seconds[s as usize]));
+            }
+        }
+        out
     }
 }
