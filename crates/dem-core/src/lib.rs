@@ -2,9 +2,10 @@
 //! (Voronoi polygons joined by Timoshenko beams, overlap repulsion, border stresses, a pressurised
 //! fluid with Darcy leak-off). Pure Rust; the Python bindings live in `crates/py-bindings`.
 //!
-//! Layers, each using only those before it: [`geometry`] -> [`model`] -> [`physics`], [`fluid`]
-//! -> [`pipeline`].
+//! Layers, each using only those before it: [`error`], [`codec`] (the checkpoint byte format) ->
+//! [`geometry`] -> [`model`] -> [`physics`], [`fluid`] -> [`pipeline`].
 
+pub mod codec;
 pub mod error;
 pub mod fluid;
 pub mod geometry;

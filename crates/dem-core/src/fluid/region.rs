@@ -10,6 +10,8 @@
 //! is minus the summed signed areas as long as no two faces cross (rock polygons overlapping
 //! across a crack make them cross; see [`fluid_area`]).
 
+use crate::codec::{corrupt, Reader, Writer};
+use crate::error::Result;
 use crate::geometry::Vec2;
 use crate::model::{Beams, Bodies, Topology};
 
@@ -57,21 +59,54 @@ impl FluidRegion {
         region
     }
 
-    /// A region with the given wet flags (from a checkpoint); the vertex flags are recomputed.
-    pub fn from_wet(topology: &Topology, bodies: &Bodies, hole: usize, wet: Vec<bool>) -> FluidRegion {
+    pub(crate) const SECTION: &'static [u8; 8] = b"fluidreg";
+    pub(crate) const SECTION_VERSION: u64 = 1;
+
+    /// Checkpoint section: the wet flags, the hole, A(0) and breakthrough (the loops are walked
+    /// again on restore).
+    pub(crate) fn write_checkpoint(&self, w: &mut Writer) {
+        w.bools(&self.wet);
+        w.u64(self.hole.map_or(u64::MAX, |h| h as u64));
+        w.f64(self.initial_area);
+        w.bool(self.breakthrough);
+    }
+
+    /// Reads what [`FluidRegion::write_checkpoint`] wrote, for these polygons. Before t = 0
+    /// (settling, or no fluid) the region is empty: no hole, nothing wet; after it the hole is a
+    /// polygon no longer present and every half-edge has a flag.
+    pub(crate) fn read_checkpoint(r: &mut Reader, topology: &Topology, bodies: &Bodies) -> Result<FluidRegion> {
+        let wet = r.bools()?;
+        let hole = r.u64()?;
+        let initial_area = r.f64()?;
+        let breakthrough = r.bool()?;
+        let n_half = topology.owner.len();
+        let valid = if hole == u64::MAX {
+            wet.iter().all(|&w| !w) && (wet.is_empty() || wet.len() == n_half)
+        } else {
+            wet.len() == n_half && hole < bodies.len() as u64 && !bodies.active[hole as usize]
+        };
+        if !valid || !initial_area.is_finite() {
+            return Err(corrupt("fluid region does not match the polygons"));
+        }
+        if hole == u64::MAX {
+            return Ok(FluidRegion::default());
+        }
         let mut region = FluidRegion {
-            wet: vec![false; topology.owner.len()],
-            hole: Some(hole),
+            wet: vec![false; n_half],
+            hole: Some(hole as usize),
             wet_vertex: vec![false; topology.vertex_on_border.len()],
             ..FluidRegion::default()
         };
-        for (h, &w) in wet.iter().enumerate().take(region.wet.len()) {
+        for (h, &w) in wet.iter().enumerate() {
             if w {
                 region.wet_side(topology, bodies, h);
             }
         }
         region.rebuild(topology, bodies);
-        region
+        region.initial_area = initial_area;
+        region.breakthrough = breakthrough;
+        region.walk(topology, bodies);
+        Ok(region)
     }
 
     fn wet_side(&mut self, topology: &Topology, bodies: &Bodies, h: usize) {

@@ -2,6 +2,8 @@
 
 use super::bodies::Bodies;
 use super::params::{Params, ThresholdDistribution};
+use crate::codec::{corrupt, Reader, Writer};
+use crate::error::Result;
 use crate::geometry::rng::SplitMix64;
 use crate::geometry::Vec2;
 
@@ -170,5 +172,72 @@ impl Beams {
 
     pub fn n_broken(&self) -> usize {
         self.intact.iter().zip(&self.removed).filter(|&(&ok, &removed)| !ok && !removed).count()
+    }
+}
+
+/// Checkpoint section of the beams: which are intact, their last strains, and their rest
+/// state (it differs from the tessellation's when the bonds formed in the settled packing).
+impl Beams {
+    pub(crate) const SECTION: &'static [u8; 8] = b"beams\0\0\0";
+    pub(crate) const SECTION_VERSION: u64 = 1;
+
+    pub(crate) fn write_state(&self, w: &mut Writer) {
+        w.bools(&self.intact);
+        w.bools(&self.removed);
+        w.f64s(&self.strain_tensile);
+        w.f64s(&self.strain_shear);
+        w.f64s(&self.end_rotation);
+        w.f64s(&self.energy);
+    }
+
+    pub(crate) fn read_state(&mut self, r: &mut Reader) -> Result<()> {
+        let n = self.len();
+        self.intact = r.exactly(n, "beam intact flags", Reader::bools)?;
+        self.removed = r.exactly(n, "beam removed flags", Reader::bools)?;
+        self.strain_tensile = r.exactly(n, "beam tensile strains", Reader::f64s)?;
+        self.strain_shear = r.exactly(n, "beam shear strains", Reader::f64s)?;
+        self.end_rotation = r.exactly(n, "beam end rotations", Reader::f64s)?;
+        self.energy = r.exactly(n, "beam energies", Reader::f64s)?;
+        Ok(())
+    }
+
+    pub(crate) fn write_rest_state(&self, w: &mut Writer) {
+        w.f64s(&self.rest_length);
+        w.vec2s(&self.rest_direction);
+        w.f64s(&self.rest_angle_i);
+        w.f64s(&self.rest_angle_j);
+    }
+
+    /// Reads the rest state and recomputes the stiffness from it.
+    pub(crate) fn read_rest_state(&mut self, r: &mut Reader, params: &Params) -> Result<()> {
+        let n = self.len();
+        let rest_length = r.exactly(n, "beam rest lengths", Reader::f64s)?;
+        let rest_direction = r.exactly(n, "beam rest directions", Reader::vec2s)?;
+        let rest_angle_i = r.exactly(n, "beam rest angles", Reader::f64s)?;
+        let rest_angle_j = r.exactly(n, "beam rest angles", Reader::f64s)?;
+        if rest_length.iter().any(|&l| !(l.is_finite() && l > 0.0))
+            || rest_direction.iter().any(|d| !(d.is_finite() && (d.norm() - 1.0).abs() < 1e-9))
+            || rest_angle_i.iter().chain(&rest_angle_j).any(|a| !a.is_finite())
+        {
+            return Err(corrupt("beam rest state does not match the beams"));
+        }
+        for b in 0..n {
+            self.stiffness[b] = BeamStiffness::new(params, rest_length[b], self.side_length[b]);
+        }
+        (self.rest_length, self.rest_direction, self.rest_angle_i, self.rest_angle_j) =
+            (rest_length, rest_direction, rest_angle_i, rest_angle_j);
+        Ok(())
+    }
+}
+
+impl BreakMode {
+    /// The mode of a stored code; unknown codes are refused.
+    pub(crate) fn from_code(code: u64) -> Result<BreakMode> {
+        Ok(match code {
+            0 => BreakMode::Tension,
+            1 => BreakMode::Shear,
+            2 => BreakMode::Bending,
+            _ => return Err(corrupt(format!("unknown break mode {code}"))),
+        })
     }
 }

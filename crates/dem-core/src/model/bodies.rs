@@ -1,6 +1,8 @@
 //! The polygons as plain arrays (structure of arrays): kinematics, mass, shape.
 
 use crate::geometry::polygon::{equal_area_radius, mass_properties};
+use crate::codec::{corrupt, Reader, Writer};
+use crate::error::Result;
 use crate::geometry::Vec2;
 
 /// Every polygon of the rock. Index `i` addresses the same polygon in every array.
@@ -149,5 +151,52 @@ impl WorldGeometry<'_> {
         let mid = lo + (hi - lo) / 2;
         let (left, right) = out.split_at_mut(self.vertex_start[mid] - self.vertex_start[lo]);
         rayon::join(|| self.update(lo, mid, left), || self.update(mid, hi, right));
+    }
+}
+
+/// Checkpoint section of the polygons' dynamic state (the shapes are rebuilt from the
+/// tessellation).
+impl Bodies {
+    pub(crate) const SECTION: &'static [u8; 8] = b"bodies\0\0";
+    pub(crate) const SECTION_VERSION: u64 = 1;
+
+    pub(crate) fn write_state(&self, w: &mut Writer) {
+        w.vec2s(&self.position);
+        w.f64s(&self.angle);
+        w.vec2s(&self.velocity);
+        w.f64s(&self.angular_velocity);
+        w.vec2s(&self.force);
+        w.f64s(&self.torque);
+        w.vec2s(&self.external_force);
+        w.f64s(&self.external_torque);
+        w.bools(&self.active);
+        w.bools(&self.fixed);
+    }
+
+    /// Reads what [`Bodies::write_state`] wrote, for as many polygons as these; positions must
+    /// be finite and within ten diagonals of the domain `[x0, y0, x1, y1]`.
+    pub(crate) fn read_state(&mut self, r: &mut Reader, domain: [f64; 4]) -> Result<()> {
+        let n = self.len();
+        self.position = r.exactly(n, "polygon positions", Reader::vec2s)?;
+        self.angle = r.exactly(n, "polygon angles", Reader::f64s)?;
+        self.velocity = r.exactly(n, "polygon velocities", Reader::vec2s)?;
+        self.angular_velocity = r.exactly(n, "polygon angular velocities", Reader::f64s)?;
+        self.force = r.exactly(n, "polygon forces", Reader::vec2s)?;
+        self.torque = r.exactly(n, "polygon torques", Reader::f64s)?;
+        self.external_force = r.exactly(n, "external forces", Reader::vec2s)?;
+        self.external_torque = r.exactly(n, "external torques", Reader::f64s)?;
+        self.active = r.exactly(n, "present flags", Reader::bools)?;
+        self.fixed = r.exactly(n, "fixed flags", Reader::bools)?;
+        let [x0, y0, x1, y1] = domain;
+        let (centre, reach) = (Vec2::new(0.5 * (x0 + x1), 0.5 * (y0 + y1)), 10.0 * (x1 - x0).hypot(y1 - y0));
+        let near = |p: &Vec2| p.is_finite() && (*p - centre).norm() <= reach;
+        if !(self.position.iter().all(near)
+            && self.velocity.iter().all(|v| v.is_finite())
+            && self.angle.iter().chain(&self.angular_velocity).all(|x| x.is_finite()))
+        {
+            return Err(corrupt("polygon position or velocity not finite or far outside the domain"));
+        }
+        self.update_world_vertices();
+        Ok(())
     }
 }

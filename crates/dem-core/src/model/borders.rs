@@ -1,6 +1,8 @@
 //! The four border elements that carry the tectonic stress (Sec. II): rectangles of the domain
 //! side's length and `border_width`, each translating only along its inward normal.
 
+use crate::codec::{corrupt, Reader, Writer};
+use crate::error::Result;
 use crate::geometry::voronoi::Side;
 use crate::geometry::Vec2;
 
@@ -127,5 +129,32 @@ impl Borders {
     /// The pushing load of element `side` at a ramp fraction in [0, 1] (N).
     pub fn load(&self, side: usize, ramp: f64, thickness: f64) -> f64 {
         self.stress[side] * self.length[side] * thickness * ramp
+    }
+}
+
+/// Checkpoint section of the border elements' motion.
+impl Borders {
+    pub(crate) const SECTION: &'static [u8; 8] = b"borders\0";
+    pub(crate) const SECTION_VERSION: u64 = 1;
+
+    pub(crate) fn write_state(&self, w: &mut Writer) {
+        for s in 0..4 {
+            w.f64(self.displacement[s]);
+            w.f64(self.velocity[s]);
+            w.f64(self.force[s]);
+        }
+    }
+
+    pub(crate) fn read_state(&mut self, r: &mut Reader) -> Result<()> {
+        for s in 0..4 {
+            self.displacement[s] = r.f64()?;
+            self.velocity[s] = r.f64()?;
+            self.force[s] = r.f64()?;
+        }
+        let motion = self.displacement.iter().chain(&self.velocity).chain(&self.force);
+        if !motion.into_iter().all(|x| x.is_finite()) {
+            return Err(corrupt("border element state not finite"));
+        }
+        Ok(())
     }
 }

@@ -2,6 +2,7 @@
 //! Python bindings (dict -> Params) and by checkpoints (Params -> text -> Params).
 
 use super::params::{BondRestState, Boundary, ContactLaw, FluidModel, Loading, Params, ThresholdDistribution};
+use crate::codec::{corrupt, Reader, Writer};
 use crate::error::{DemError, Result};
 
 /// A config value as it arrives from Python or a checkpoint.
@@ -106,6 +107,73 @@ impl Params {
         out.push(("hole", self.hole.map_or(Value::Null, Value::Point)));
         out.push(("neighbor_skin", self.neighbor_skin.map_or(Value::Null, Value::Float)));
         out
+    }
+}
+
+/// Checkpoint section of the parameters: every field by name (so a field added later reads
+/// old checkpoints with its default).
+impl Params {
+    pub(crate) const SECTION: &'static [u8; 8] = b"params\0\0";
+    pub(crate) const SECTION_VERSION: u64 = 1;
+
+    pub(crate) fn write_checkpoint(&self, w: &mut Writer) {
+        let values = self.values();
+        w.u64(values.len() as u64);
+        for (name, v) in &values {
+            w.str(name);
+            v.write(w);
+        }
+    }
+
+    pub(crate) fn read_checkpoint(r: &mut Reader) -> Result<Params> {
+        let mut params = Params::default();
+        for _ in 0..r.len()? {
+            let name = r.str()?;
+            let v = Value::read(r)?;
+            params.set(&name, &v)?;
+        }
+        Ok(params)
+    }
+}
+
+impl Value {
+    fn write(&self, w: &mut Writer) {
+        match self {
+            Value::Float(x) => {
+                w.u64(0);
+                w.f64(*x)
+            }
+            Value::Int(x) => {
+                w.u64(1);
+                w.u64(*x as u64)
+            }
+            Value::Bool(x) => {
+                w.u64(2);
+                w.bool(*x)
+            }
+            Value::Str(s) => {
+                w.u64(3);
+                w.str(s)
+            }
+            Value::Point(p) => {
+                w.u64(4);
+                w.f64(p[0]);
+                w.f64(p[1])
+            }
+            Value::Null => w.u64(5),
+        }
+    }
+
+    fn read(r: &mut Reader) -> Result<Value> {
+        Ok(match r.u64()? {
+            0 => Value::Float(r.f64()?),
+            1 => Value::Int(r.u64()? as i64),
+            2 => Value::Bool(r.bool()?),
+            3 => Value::Str(r.str()?),
+            4 => Value::Point([r.f64()?, r.f64()?]),
+            5 => Value::Null,
+            tag => return Err(corrupt(format!("unknown parameter value tag {tag}"))),
+        })
     }
 }
 

@@ -6,6 +6,7 @@ pub mod forces;
 pub mod integrate;
 pub mod loading;
 pub mod neighbors;
+pub mod run_state;
 pub mod simulation;
 pub mod stop_rules;
 pub mod timers;

@@ -25,6 +25,7 @@ use super::forces::{EnergyKind, ForceStage, ForceStages, ForceWorld};
 use super::integrate;
 use super::loading::FluidClock;
 use super::neighbors::NeighborList;
+pub use super::run_state::{Phase, RunState};
 use super::stop_rules::{self, StopInputs};
 pub use super::stop_rules::StopReason;
 use super::timers::{Stage, StageTimers};
@@ -38,50 +39,6 @@ use crate::model::{BondRestState, FluidModel, Model, Params};
 pub use crate::physics::breaking::BreakEvent;
 use crate::physics::breaking::break_beams;
 use crate::physics::stability::critical_time_step;
-
-/// Where a run is.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Phase {
-    /// Border stresses ramping up and the rock settling, before t = 0.
-    Settling,
-    /// The fluid phase (or the plain rock when there is no fluid).
-    Running,
-    /// A stop rule fired.
-    Stopped,
-}
-
-/// Everything that changes during a run besides the polygons and beams.
-#[derive(Clone, Debug)]
-pub struct RunState {
-    pub step: u64,
-    /// Fluid time (s), 0 at the start of the fluid phase: always `fluid_ticks * dt`.
-    pub time: f64,
-    /// Fluid time in units of dt (one per step in dynamic loading).
-    pub fluid_ticks: u64,
-    /// Time spent settling before t = 0 (s): `settle_steps * dt`.
-    pub settle_time: f64,
-    pub settle_steps: u64,
-    /// The quasi-static loading's controller.
-    pub clock: FluidClock,
-    pub phase: Phase,
-    pub stop_reason: Option<StopReason>,
-    pub pressure: f64,
-    pub fracture_volume: f64,
-    pub lost_volume: f64,
-    pub q_lost: f64,
-    pub conductance: f64,
-    pub dissipated_energy: f64,
-    pub events: Vec<BreakEvent>,
-    /// Forces do not match the positions (after an assignment or the start of the fluid).
-    pub forces_stale: bool,
-    /// Equilibrium samples (t, p, n_broken), oldest first.
-    pub equilibrium_samples: Vec<(f64, f64, usize)>,
-    /// Loops the leak-off grid was last rasterized from (kept so a restore is exact).
-    pub leakoff_loops: Vec<Vec<Vec2>>,
-    /// Energies of the last force evaluation (J).
-    pub beam_energy: f64,
-    pub contact_energy: f64,
-}
 
 /// A polygon moving more than this fraction of its size in one step is divergence.
 const MAX_MOVE_FRACTION: f64 = 0.1;

@@ -1,6 +1,6 @@
 //! Overlap of two convex polygons: area, chord, contact point and normal of Eq. (5).
 //!
-//! CONTRACT (filled in by the geometry work): allocation-free (fixed stack buffers), no epsilon in
+//! Guarantees: allocation-free (fixed stack buffers), no epsilon in
 //! the inside tests, coordinates taken relative to a local origin so that slivers 1e-13 m deep far
 //! from the world origin keep their digits; the area is continuous in the positions.
 //!

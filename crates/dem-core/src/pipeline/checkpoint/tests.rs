@@ -1,0 +1,183 @@
+use super::*;
+use crate::pipeline::Phase;
+use crate::geometry::rng::SplitMix64;
+use crate::model::FluidModel;
+
+fn stressed(fluid: bool) -> Simulation {
+    let mut p = Params::default();
+    p.sigma_x = 20e6;
+    p.sigma_y = 10e6;
+    p.stress_ramp_time = 0.01;
+    p.settle_max_time = 0.01;
+    if fluid {
+        p.fluid_model = FluidModel::Column;
+        p.p0 = 30e6;
+    }
+    Simulation::from_lattice(p, 5, 5, 4.8, 1.0, 3).unwrap()
+}
+
+fn same_state(a: &Simulation, b: &Simulation) {
+    assert_eq!(a.state.step, b.state.step);
+    assert_eq!(a.state.phase, b.state.phase);
+    let bits = |s: &Simulation| s.model.bodies.position.iter().map(|p| (p.x.to_bits(), p.y.to_bits())).collect::<Vec<_>>();
+    assert_eq!(bits(a), bits(b));
+}
+
+#[test]
+fn a_checkpoint_taken_while_settling_resumes_bitwise() {
+    let mut sim = stressed(true);
+    sim.step(20).unwrap();
+    assert_eq!(sim.state.phase, Phase::Settling);
+    let mut back = Simulation::restore(&sim.checkpoint()).expect("restore while settling");
+    // Continue both past t = 0 and compare.
+    while sim.state.phase == Phase::Settling {
+        sim.step(50).unwrap();
+    }
+    sim.step(30).unwrap();
+    back.step(sim.state.step - back.state.step).unwrap();
+    same_state(&sim, &back);
+    assert_eq!(sim.region.area.to_bits(), back.region.area.to_bits());
+}
+
+/// The sections of format-04 bytes: (tag, version, payload).
+fn sections(bytes: &[u8]) -> Vec<([u8; 8], u64, Vec<u8>)> {
+    let body = &bytes[MAGIC.len()..bytes.len() - 8];
+    let (mut out, mut at) = (Vec::new(), 0);
+    while at < body.len() {
+        let tag: [u8; 8] = body[at..at + 8].try_into().unwrap();
+        let version = u64::from_le_bytes(body[at + 8..at + 16].try_into().unwrap());
+        let n = u64::from_le_bytes(body[at + 16..at + 24].try_into().unwrap()) as usize;
+        out.push((tag, version, body[at + 24..at + 24 + n].to_vec()));
+        at += 24 + n;
+    }
+    out
+}
+
+/// Format-04 bytes from sections, with a valid checksum.
+fn assemble(sections: &[([u8; 8], u64, Vec<u8>)]) -> Vec<u8> {
+    let mut w = Writer::default();
+    w.0.extend_from_slice(MAGIC);
+    for (tag, version, payload) in sections {
+        w.section(tag, *version, |w| w.0.extend_from_slice(payload));
+    }
+    let sum = checksum(&w.0);
+    w.u64(sum);
+    w.0
+}
+
+#[test]
+fn the_checkpoint_is_one_section_per_owner_in_order() {
+    let tags: Vec<[u8; 8]> = sections(&stressed(true).checkpoint()).into_iter().map(|(t, v, _)| {
+        assert_eq!(v, 1);
+        t
+    }).collect();
+    let expected = [Params::SECTION, Tessellation::SECTION, Bodies::SECTION, Beams::SECTION, Borders::SECTION,
+        FluidRegion::SECTION, RunState::SECTION, NEIGHBORS_SECTION];
+    assert_eq!(tags, expected.map(|t| *t));
+}
+
+#[test]
+fn a_section_of_an_unknown_version_missing_or_with_trailing_bytes_is_refused() {
+    let good = sections(&stressed(true).checkpoint());
+    assert!(Simulation::restore(&assemble(&good)).is_ok());
+    let mut newer = good.clone();
+    newer[2].1 = 2;
+    let err = Simulation::restore(&assemble(&newer)).err().expect("refused").to_string();
+    assert!(err.contains("section bodies has format version 2"), "{err}");
+    let mut missing = good.clone();
+    missing.remove(4);
+    let err = Simulation::restore(&assemble(&missing)).err().expect("refused").to_string();
+    assert!(err.contains("expected section borders"), "{err}");
+    let mut longer = good.clone();
+    longer[4].2.push(0);
+    let err = Simulation::restore(&assemble(&longer)).err().expect("refused").to_string();
+    assert!(err.contains("section borders: 1 bytes of unexpected trailing data"), "{err}");
+}
+
+#[test]
+fn a_region_claimed_before_t0_with_wet_sides_is_refused() {
+    let sim = stressed(true);
+    assert_eq!(sim.state.phase, Phase::Settling);
+    let mut parts = sections(&sim.checkpoint());
+    let region = parts.iter_mut().find(|(t, _, _)| t == FluidRegion::SECTION).unwrap();
+    // Before t = 0: no wet flags and no hole. Claim one wet side.
+    let mut w = Writer::default();
+    w.bools(&[true]);
+    w.u64(u64::MAX);
+    w.f64(0.0);
+    w.bool(false);
+    region.2 = w.0;
+    let err = Simulation::restore(&assemble(&parts)).err().expect("refused");
+    assert!(err.to_string().contains("fluid region"), "{err}");
+}
+
+/// A format-03 checkpoint written by the build before the sections (a 5x5 fig8c-cal rock at
+/// t = 0) restores, and 200 steps from it land bitwise where that build's 200 steps did.
+#[test]
+fn a_format_03_checkpoint_still_restores_and_continues_bitwise() {
+    let data = include_bytes!("../../../tests/data/format03_fig8c-cal_5x5.ckpt");
+    assert_eq!(&data[..8], MAGIC_V3);
+    let mut sim = Simulation::restore(data).expect("format 03 restores");
+    assert_eq!((sim.state.step, sim.state.phase), (300, Phase::Running));
+    sim.step(200).unwrap();
+    let after: Vec<f64> = include_bytes!("../../../tests/data/format03_fig8c-cal_5x5.after200.f64")
+        .chunks(8)
+        .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
+        .collect();
+    let b = &sim.model.bodies;
+    let ours: Vec<f64> = (0..b.len()).flat_map(|i| [b.position[i].x, b.position[i].y, b.angle[i]]).collect();
+    assert_eq!(ours.iter().map(|x| x.to_bits()).collect::<Vec<_>>(), after.iter().map(|x| x.to_bits()).collect::<Vec<_>>());
+    // And it writes the sectioned format, which restores to the same state.
+    let again = Simulation::restore(&sim.checkpoint()).unwrap();
+    same_state(&sim, &again);
+}
+
+#[test]
+fn every_damaged_byte_and_cut_is_refused() {
+    let mut sim = stressed(true);
+    while sim.state.phase == Phase::Settling {
+        sim.step(50).unwrap();
+    }
+    sim.step(20).unwrap();
+    let good = sim.checkpoint();
+    let mut rng = SplitMix64::new(7);
+    for _ in 0..300 {
+        let mut bad = good.clone();
+        let at = (rng.next_u64() % bad.len() as u64) as usize;
+        bad[at] ^= 1 << (rng.next_u64() % 8);
+        assert!(Simulation::restore(&bad).is_err(), "flip at {at} accepted");
+    }
+    for cut in [0, 1, 7, 8, 9, 100, good.len() / 2, good.len() - 9, good.len() - 1] {
+        assert!(Simulation::restore(&good[..cut]).is_err(), "cut at {cut} accepted");
+    }
+}
+
+/// Structural damage behind a valid checksum (what a buggy writer could produce): every
+/// length, index and code is checked, so the result is an error or a usable simulation,
+/// never a panic.
+#[test]
+fn damaged_fields_behind_a_valid_checksum_never_panic() {
+    let sim = stressed(true);
+    let good = sim.checkpoint();
+    let body = &good[..good.len() - 8];
+    let mut rng = SplitMix64::new(11);
+    let mut refused = 0;
+    for case in 0..1000 {
+        let mut bad = body.to_vec();
+        let at = MAGIC.len() + (rng.next_u64() % (bad.len() - MAGIC.len()) as u64) as usize;
+        if case % 2 == 0 {
+            bad[at] ^= 1 << (rng.next_u64() % 8);
+        } else {
+            bad[at] = (rng.next_u64() & 0xff) as u8;
+        }
+        let sum = checksum(&bad);
+        bad.extend_from_slice(&sum.to_le_bytes());
+        let out = std::panic::catch_unwind(|| Simulation::restore(&bad).map(|mut s| s.step(3)));
+        match out {
+            Err(_) => panic!("case {case}: restore panicked (byte {at})"),
+            Ok(Err(_)) | Ok(Ok(Err(_))) => refused += 1,
+            Ok(Ok(Ok(_))) => {}
+        }
+    }
+    assert!(refused > 100, "only {refused} of 1000 damaged checkpoints refused");
+}

@@ -1,0 +1,176 @@
+//! The run state (everything that changes during a run besides the polygons and beams) and
+//! its checkpoint section.
+
+use super::loading::FluidClock;
+use super::stop_rules::StopReason;
+use crate::codec::{corrupt, Reader, Writer};
+use crate::error::Result;
+use crate::geometry::Vec2;
+use crate::model::BreakMode;
+use crate::physics::breaking::BreakEvent;
+
+/// Where a run is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Phase {
+    /// Border stresses ramping up and the rock settling, before t = 0.
+    Settling,
+    /// The fluid phase (or the plain rock when there is no fluid).
+    Running,
+    /// A stop rule fired.
+    Stopped,
+}
+
+/// Everything that changes during a run besides the polygons and beams.
+#[derive(Clone, Debug)]
+pub struct RunState {
+    pub step: u64,
+    /// Fluid time (s), 0 at the start of the fluid phase: always `fluid_ticks * dt`.
+    pub time: f64,
+    /// Fluid time in units of dt (one per step in dynamic loading).
+    pub fluid_ticks: u64,
+    /// Time spent settling before t = 0 (s): `settle_steps * dt`.
+    pub settle_time: f64,
+    pub settle_steps: u64,
+    /// The quasi-static loading's controller.
+    pub clock: FluidClock,
+    pub phase: Phase,
+    pub stop_reason: Option<StopReason>,
+    pub pressure: f64,
+    pub fracture_volume: f64,
+    pub lost_volume: f64,
+    pub q_lost: f64,
+    pub conductance: f64,
+    pub dissipated_energy: f64,
+    pub events: Vec<BreakEvent>,
+    /// Forces do not match the positions (after an assignment or the start of the fluid).
+    pub forces_stale: bool,
+    /// Equilibrium samples (t, p, n_broken), oldest first.
+    pub equilibrium_samples: Vec<(f64, f64, usize)>,
+    /// Loops the leak-off grid was last rasterized from (kept so a restore is exact).
+    pub leakoff_loops: Vec<Vec<Vec2>>,
+    /// Energies of the last force evaluation (J).
+    pub beam_energy: f64,
+    pub contact_energy: f64,
+}
+
+impl Phase {
+    fn from_code(code: u64) -> Result<Phase> {
+        Ok(match code {
+            0 => Phase::Settling,
+            1 => Phase::Running,
+            2 => Phase::Stopped,
+            _ => return Err(corrupt(format!("unknown phase {code}"))),
+        })
+    }
+}
+
+fn stop_reason_from(code: u64) -> Result<Option<StopReason>> {
+    Ok(match code {
+        0 => Some(StopReason::EndTime),
+        1 => Some(StopReason::Equilibrium),
+        2 => Some(StopReason::TargetVolume),
+        3 => Some(StopReason::Breakthrough),
+        u64::MAX => None,
+        _ => return Err(corrupt(format!("unknown stop reason {code}"))),
+    })
+}
+
+/// Checkpoint section of the run state: counters, phase, fluid read-outs, break log,
+/// equilibrium samples, leak-off loops (`write_main`), then the clocks (`write_clock`).
+impl RunState {
+    pub(crate) const SECTION: &'static [u8; 8] = b"runstate";
+    pub(crate) const SECTION_VERSION: u64 = 1;
+
+    pub(crate) fn write_main(&self, w: &mut Writer) {
+        w.u64(self.step);
+        w.f64(self.time);
+        w.f64(self.settle_time);
+        w.u64(self.phase as u64);
+        w.u64(self.stop_reason.map_or(u64::MAX, |r| r as u64));
+        for x in [self.pressure, self.fracture_volume, self.lost_volume, self.q_lost, self.conductance, self.dissipated_energy] {
+            w.f64(x);
+        }
+        w.f64(self.beam_energy);
+        w.f64(self.contact_energy);
+        w.bool(self.forces_stale);
+        w.u64(self.events.len() as u64);
+        for e in &self.events {
+            w.f64(e.time);
+            w.u64(e.step);
+            w.u64(e.beam as u64);
+            w.u64(e.mode as u64);
+            w.vec2(e.position);
+            w.f64(e.energy);
+        }
+        w.u64(self.equilibrium_samples.len() as u64);
+        for &(t, p, n) in &self.equilibrium_samples {
+            w.f64(t);
+            w.f64(p);
+            w.u64(n as u64);
+        }
+        w.u64(self.leakoff_loops.len() as u64);
+        self.leakoff_loops.iter().for_each(|l| w.vec2s(l));
+    }
+
+    /// Reads what [`RunState::write_main`] wrote; break events must name one of `n_beams` beams.
+    pub(crate) fn read_main(&mut self, r: &mut Reader, n_beams: usize) -> Result<()> {
+        self.step = r.u64()?;
+        self.time = r.f64()?;
+        self.settle_time = r.f64()?;
+        self.phase = Phase::from_code(r.u64()?)?;
+        self.stop_reason = stop_reason_from(r.u64()?)?;
+        if self.stop_reason.is_some() != (self.phase == Phase::Stopped) {
+            return Err(corrupt("stop reason does not match the phase"));
+        }
+        self.pressure = r.f64()?;
+        self.fracture_volume = r.f64()?;
+        self.lost_volume = r.f64()?;
+        self.q_lost = r.f64()?;
+        self.conductance = r.f64()?;
+        self.dissipated_energy = r.f64()?;
+        self.beam_energy = r.f64()?;
+        self.contact_energy = r.f64()?;
+        self.forces_stale = r.bool()?;
+        self.events = (0..r.len()?)
+            .map(|_| {
+                Ok(BreakEvent {
+                    time: r.f64()?,
+                    step: r.u64()?,
+                    beam: r.index(n_beams, "break event beam")?,
+                    mode: BreakMode::from_code(r.u64()?)?,
+                    position: r.vec2()?,
+                    energy: r.f64()?,
+                })
+            })
+            .collect::<Result<_>>()?;
+        self.equilibrium_samples = (0..r.len()?).map(|_| Ok((r.f64()?, r.f64()?, r.u64()? as usize))).collect::<Result<_>>()?;
+        self.leakoff_loops = (0..r.len()?).map(|_| r.vec2s()).collect::<Result<_>>()?;
+        Ok(())
+    }
+
+    pub(crate) fn write_clock(&self, w: &mut Writer) {
+        w.u64(self.fluid_ticks);
+        w.u64(self.settle_steps);
+        w.u64(self.clock.speedup);
+        w.u64(self.clock.quiet_steps);
+    }
+
+    /// Reads the clocks; the fluid time must be `fluid_ticks * dt`.
+    pub(crate) fn read_clock(&mut self, r: &mut Reader, dt: f64) -> Result<()> {
+        self.fluid_ticks = r.u64()?;
+        self.settle_steps = r.u64()?;
+        self.clock.speedup = r.u64()?;
+        self.clock.quiet_steps = r.u64()?;
+        if self.clock.speedup == 0 || self.time != self.fluid_ticks as f64 * dt {
+            return Err(corrupt("fluid clock does not match the fluid time"));
+        }
+        Ok(())
+    }
+
+    /// The clocks of a checkpoint that has none (format 01): derived from the stored times.
+    pub(crate) fn derive_clock(&mut self, dt: f64) {
+        self.fluid_ticks = (self.time / dt).round() as u64;
+        self.settle_steps = (self.settle_time / dt).round() as u64;
+        self.time = self.fluid_ticks as f64 * dt;
+    }
+}
