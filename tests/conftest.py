@@ -193,6 +193,7 @@ def _fake_module() -> types.ModuleType:
     mod = types.ModuleType("hydrofrac._core")
     mod.Simulation = FakeSimulation
     mod.SimulationError = FakeSimulationError
+    mod.ParameterError = type("ParameterError", (ValueError,), {"field": ""})
     mod.critical_dt = lambda params: 10 * params["dt"]
     return mod
 

@@ -9,6 +9,7 @@ import pytest
 
 import hydrofrac as hf
 from hydrofrac.config import CORE_KEYS, PYTHON_ONLY_KEYS, Config, ConfigError, load_config, save_config
+from typing import Literal
 
 
 
@@ -168,3 +169,47 @@ def test_scenarios_follow_the_paper():
 def test_unknown_scenario_lists_the_names():
     with pytest.raises(ValueError, match=r"fig99: unknown scenario \(allowed: .*fig11.*quick"):
         hf.scenario("fig99")
+
+
+def test_config_follows_the_core_schema():
+    """The core exports its parameter schema; every core field of Config has its kind, choices,
+    optionality, range and unit (a field the core adds or changes shows here)."""
+    import typing
+
+    from hydrofrac import _core
+
+    spec = {s["name"]: s for s in _core.param_spec()}
+    assert set(spec) == set(_core.default_params())
+    for name, s in spec.items():
+        info = Config.model_fields[name]
+        annotation = info.annotation
+        optional = type(None) in typing.get_args(annotation)
+        assert optional == s["optional"], name
+        base = [a for a in typing.get_args(annotation) if a is not type(None)][0] if optional else annotation
+        if s["kind"] == "choice":
+            assert typing.get_origin(base) is Literal and list(typing.get_args(base)) == s["choices"], name
+        else:
+            expected = {"real": float, "integer": int, "flag": bool, "point": tuple[float, float]}[s["kind"]]
+            assert base == expected, (name, base)
+        if s["kind"] in ("real", "integer"):
+            assert f"({s['unit']})" in info.description, name
+            bounds = {type(m).__name__.lower(): getattr(m, type(m).__name__.lower()) for m in info.metadata}
+            low = "ge" if s["min_inclusive"] else "gt"
+            assert bounds.get(low) == (s["min"] if math.isfinite(s["min"]) else None), name
+            high = "le" if s["max_inclusive"] else "lt"
+            assert bounds.get(high) == (s["max"] if math.isfinite(s["max"]) else None), name
+
+
+@pytest.mark.parametrize("field, value", [("dt", -1.0), ("threshold_tensile", 1.5), ("loading", "fast"),
+                                          ("nx", 0), ("quasi_static_max_speedup", 0)])
+def test_the_core_names_a_bad_parameter_in_field(field, value):
+    """Passed straight to the core (past Config's checks), a bad value raises the core's
+    ParameterError, a ValueError whose ``.field`` names the parameter."""
+    from hydrofrac import _core
+
+    params = Config().core_params()
+    params[field] = value
+    with pytest.raises(_core.ParameterError) as err:
+        _core.Simulation(params)
+    assert err.value.field == field and str(err.value).startswith(f"{field}:")
+    assert "\n" not in str(err.value)

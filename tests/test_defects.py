@@ -27,7 +27,7 @@ def _stressed(**kw):
     return hf.Config().replace(**base)
 
 
-# ---------------------------------------------------------------- 1: checkpoint while settling
+# ---------------------------------------------------------------- checkpoint while settling
 def test_checkpoint_taken_while_settling_restores_and_continues_bitwise(real_core, tmp_path):
     sim = hf.Simulation(_stressed())
     sim.step(20)
@@ -43,7 +43,7 @@ def test_checkpoint_taken_while_settling_restores_and_continues_bitwise(real_cor
     assert back.fracture_area == sim.fracture_area
 
 
-# ---------------------------------------------------------------- 2: the fluid area
+# ---------------------------------------------------------------- the fluid area
 def _clusters(n, beams, keep_together):
     """Union-find of the polygons over the beams in ``keep_together``."""
     parent = list(range(n))
@@ -123,7 +123,7 @@ def test_fluid_area_matches_the_void_of_the_rock_for_random_broken_sets(real_cor
         assert overlap > 0.1  # the case the plain shoelace sum got wrong is exercised
 
 
-# ---------------------------------------------------------------- 3: damaged checkpoints
+# ---------------------------------------------------------------- damaged checkpoints
 def _checkpoint_file(tmp_path):
     sim = hf.Simulation(_stressed(record_every=0.002))
     sim.run(until=0.005)
@@ -171,7 +171,7 @@ def test_truncated_checkpoint_on_resume_is_one_line(real_core, tmp_path, size):
     assert proc.stderr.count("\n") == 1 and "checkpoint" in proc.stderr and "Traceback" not in proc.stderr
 
 
-# ---------------------------------------------------------------- 4, 9, 15: output directories
+# ---------------------------------------------------------------- output directories
 @pytest.mark.parametrize("args", [("run", "quick", "--out", "/dev/null/x"), ("plot", "RUN", "--out", "/dev/null/x")])
 def test_unwritable_out_is_one_line_exit_2(real_core, cli, tmp_path, args):
     run = tmp_path / "run"
@@ -194,7 +194,7 @@ def test_a_foreign_non_empty_out_directory_is_refused_unless_forced(real_core, c
     assert (tmp_path / "thesis.tex").read_text() == "mine"
 
 
-# ---------------------------------------------------------------- 5, 6: sizes
+# ---------------------------------------------------------------- sizes
 def test_a_single_polygon_is_refused_naming_nx(cli):
     code, _, err = cli("validate", "quick", "--set", "nx=1", "--set", "ny=1")
     assert code == 2 and err.startswith("hydrofrac: error: nx:") and ">= 2" in err
@@ -209,7 +209,7 @@ def test_too_many_polygons_for_the_memory_are_refused_up_front(cli, monkeypatch)
     assert simulation.estimate_memory(hf.Config().replace(nx=25, ny=25)) < 2**30
 
 
-# ---------------------------------------------------------------- 7: SIGTERM
+# ---------------------------------------------------------------- SIGTERM
 def test_sigterm_writes_a_checkpoint_and_the_history(real_core, tmp_path):
     out = tmp_path / "run"
     proc = subprocess.Popen([sys.executable, "-m", "hydrofrac.cli", "run", "quick", "--out", str(out),
@@ -234,7 +234,7 @@ def test_sigterm_writes_a_checkpoint_and_the_history(real_core, tmp_path):
     assert len(history) >= rows_while_running and history["step"].is_unique
 
 
-# ---------------------------------------------------------------- 8: progress bar
+# ---------------------------------------------------------------- progress bar
 def test_progress_shows_significant_digits_and_starts_where_a_resume_stands(real_core, capsys, monkeypatch):
     from hydrofrac.simulation import _Progress
 
@@ -251,7 +251,7 @@ def test_progress_shows_significant_digits_and_starts_where_a_resume_stands(real
     bar.close()
 
 
-# ---------------------------------------------------------------- 10: permissions
+# ---------------------------------------------------------------- permissions
 def test_result_files_honour_the_umask(real_core, tmp_path):
     old = os.umask(0o027)
     try:
@@ -264,7 +264,7 @@ def test_result_files_honour_the_umask(real_core, tmp_path):
         assert stat.S_IMODE((tmp_path / name).stat().st_mode) == 0o640, name
 
 
-# ---------------------------------------------------------------- 11: resume changes
+# ---------------------------------------------------------------- resume changes
 def test_resume_extends_a_finished_run_and_refuses_fixed_keys(real_core, cli, tmp_path):
     run = tmp_path / "run"
     assert cli("run", "quick", "--out", run, "--quiet", "--set", "t_end=0.02", "--set", "vtk=false")[0] == 0
@@ -282,13 +282,13 @@ def test_resume_extends_a_finished_run_and_refuses_fixed_keys(real_core, cli, tm
     assert "seed = 7" in (run / "config.toml").read_text()  # not overwritten
 
 
-# ---------------------------------------------------------------- 12: TOML tables, endless runs
+# ---------------------------------------------------------------- TOML tables, endless runs
 def test_a_run_with_no_stop_rule_is_warned_about(cli):
     code, _, err = cli("validate", "quick", "--set", "t_end=inf")
     assert code == 0 and "warning: t_end" in err
 
 
-# ---------------------------------------------------------------- 13, 16: the run loop
+# ---------------------------------------------------------------- the run loop
 @pytest.mark.parametrize("value", [0, -1, -0.5, float("nan")])
 def test_record_every_must_be_positive(real_core, value):
     sim = hf.Simulation(hf.Config().replace(nx=4, ny=4, fluid_model="column", t_end=0.001))
@@ -381,7 +381,7 @@ def test_random_configs_are_refused_by_field_or_run_finite(real_core, fields):
     assert np.isfinite(sim.positions).all() and np.isfinite(sim.pressure) and np.isfinite(sim.fracture_area)
 
 
-# ---------------------------------------------------------------- 14: pressure ticks
+# ---------------------------------------------------------------- pressure ticks
 def test_pressure_axes_show_plain_mpa_without_an_offset():
     """A column run near p0 = 103.4 MPa with tiny changes: the ticks read 103.4x, not '+1.034e2'."""
     import pandas as pd
@@ -419,3 +419,16 @@ def test_the_fake_core_only_offers_what_the_real_core_declares():
                 for n in c.body if isinstance(n, ast.FunctionDef)}
     fake = {name for name in vars(conftest.FakeSimulation) if not name.startswith("_")} - {"controls"}
     assert fake and fake <= declared, sorted(fake - declared)
+
+
+# ---------------------------------------------------------------- a hole open to the outside
+@pytest.mark.parametrize("changes, field", [({"nx": 2, "ny": 2}, "nx"), ({"hole": (0.5, 0.5)}, "hole")])
+def test_a_hole_on_the_domain_edge_is_refused_by_field(real_core, changes, field):
+    """The polygon removed at t = 0 must not have a side on the domain edge: the fluid would leave
+    the domain at once and its boundary walk cannot close (no fracture area)."""
+    cfg = hf.Config().replace(**{"nx": 6, "ny": 6, "fluid_model": "constant", "p0": 1e6, **changes})
+    with pytest.raises(hf.ConfigError) as err:
+        hf.Simulation(cfg)
+    assert err.value.field == field and "domain edge" in str(err.value)
+    hf.Simulation(cfg.replace(fluid_model="none")).step(10)  # the rock alone is fine
+    hf.Simulation(cfg.replace(nx=6, ny=6, hole=(14.0, 14.0))).step(10)  # and a hole inside too

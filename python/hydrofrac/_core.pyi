@@ -1,8 +1,9 @@
 """Type stubs of the compiled core (crates/py-bindings). Thin layer: conversion, GIL, errors.
 
-Every error raised by the core is a ``ValueError`` (bad input; the message starts with the
-field name, e.g. ``"dt: 2e-3 is above the critical time step 1.1e-3 ..."``) or a
-``RuntimeError`` subclass ``SimulationError`` (divergence, solver failure).
+Every error raised by the core is a ``ValueError`` (bad input) — a ``ParameterError`` when a
+parameter is at fault: its ``.field`` names it and the message starts with it, e.g.
+``"dt: 2e-3 is above the critical time step 1.1e-3 ..."`` — or a ``RuntimeError`` subclass
+``SimulationError`` (divergence, solver failure).
 """
 from typing import Any, Optional, Sequence
 
@@ -12,6 +13,9 @@ import numpy.typing as npt
 F64 = npt.NDArray[np.float64]
 
 class SimulationError(RuntimeError): ...
+
+class ParameterError(ValueError):
+    field: str
 
 class Simulation:
     """The core simulation. ``params`` is a flat dict of config fields (the names of hydrofrac.Config);
@@ -166,6 +170,10 @@ def damping_for_restitution(e: float, speed: float, params: dict) -> float:
 
 def critical_dt(params: dict) -> float: ...
 
+def param_spec() -> list[dict[str, Any]]:
+    """The parameter schema: per parameter ``name``, ``unit``, ``kind`` ("real", "integer",
+    "flag", "choice", "point"), ``optional``, ``default``, ``description`` and, by kind,
+    ``min``/``min_inclusive``/``max``/``max_inclusive`` or ``choices``."""
 def default_params() -> dict[str, Any]:
     """The core's default parameters (``Params::default()``) by config name; ``inf`` for no
     limit, None for unset options."""

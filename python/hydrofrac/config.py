@@ -17,6 +17,8 @@ from typing import Any, Literal, Optional, Union
 import tomli_w
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
+from . import _core
+
 if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover
@@ -34,12 +36,39 @@ class ConfigError(ValueError):
 
 
 def _f(default: Any, description: str, **constraints: Any) -> Any:
+    """A Python-only field (the run loop's, the tessellation's)."""
     return Field(default, description=description, **constraints)
 
 
+#: The core's parameter schema (``_core.param_spec()``, crates/dem-core/src/model/spec.rs): the
+#: one source of every core parameter's default, range, unit and description.
+CORE_SPEC: dict[str, dict[str, Any]] = {s["name"]: s for s in _core.param_spec()}
+
+
+def _core(name: str, **python: Any) -> Any:
+    """The field of core parameter ``name``, built from the core's schema: its default (``None``
+    where the core's is "no limit"), range (ge/gt/le/lt) and description with the unit.
+    ``python`` adds Python-side settings (``default=None`` for a value derived in Python)."""
+    spec = CORE_SPEC[name]
+    constraints: dict[str, Any] = {}
+    if spec["kind"] in ("real", "integer"):
+        if math.isfinite(spec["min"]):
+            constraints["ge" if spec["min_inclusive"] else "gt"] = spec["min"]
+        if math.isfinite(spec["max"]):
+            constraints["le" if spec["max_inclusive"] else "lt"] = spec["max"]
+    default = spec["default"]
+    if spec["optional"] and isinstance(default, float) and math.isinf(default):
+        default = None
+    # The unit after the quantity's name, before any "; none = ..." note.
+    head, sep, note = spec["description"].partition("; ")
+    unit = f" ({spec['unit']})" if spec["kind"] in ("real", "integer", "point") else ""
+    fields = {"default": default, "description": head + unit + sep + note, **constraints, **python}
+    return Field(fields.pop("default"), **fields)
+
+
 class Config(BaseModel):
-    """Every parameter of a run (SI units). Defaults: the paper's Table I and the core's
-    ``Params::default()`` (crates/dem-core/src/model/params.rs)."""
+    """Every parameter of a run (SI units). The core parameters' defaults (the paper's Table I),
+    ranges, units and descriptions come from the core's schema (``CORE_SPEC``)."""
 
     model_config = ConfigDict(frozen=True, extra="forbid", strict=True, allow_inf_nan=False,
                               validate_default=True)
@@ -53,83 +82,59 @@ class Config(BaseModel):
     cell: float = _f(4.8, "Side of a lattice cell (m); 25 x 4.8 m = 120 m domain", gt=0)
     seed: int = _f(1, "Seed of the Voronoi sites (-)", ge=0, le=2**63 - 1)
     jitter: float = _f(1.0, "Fraction of the cell over which the Voronoi site is random (-)", ge=0, le=1)
-    # --- rock (Table I)
-    thickness: float = _f(0.3, "Slab thickness h (m)", gt=0)
-    density: float = _f(3000.0, "Rock density (kg/m^3)", gt=0)
-    young_modulus: float = _f(34.5e9, "Tensile Young modulus E of the beams (Pa)", gt=0)
-    shear_modulus: float = _f(13.8e9, "Shear modulus G of the beams (Pa)", gt=0)
-    granular_modulus: float = _f(69e9, "Granular modulus Y of the overlap repulsion, Eq. (5) (Pa)", gt=0)
-    contact_law: Literal["energy_conserving", "paper"] = _f(
-        "energy_conserving",
-        "Overlap repulsion magnitude: energy_conserving (Y h A L_chord / (L_c L_ref), equal to Eq. (5) "
-        "for face contacts of neighbours) or paper (Y h A / L_c as written; not a potential force, "
-        "see docs/MODEL.md)")
-    damping: float = _f(1.622e5, "Viscous damping C of Eq. (6) (N s/m)", ge=0)
-    threshold_tensile: float = _f(0.02, "Breaking threshold t_t on the tensile strain, Eq. (4) (-)", gt=0, le=1)
-    threshold_shear: float = _f(0.02, "Breaking threshold t_s on the shear strain, Eq. (4) (-)", gt=0, le=1)
-    threshold_angle: float = _f(0.02, "Breaking threshold t_a on the end rotation, Eq. (4) (rad)", gt=0, le=1)
-    threshold_distribution: Literal["uniform", "power_law", "weibull"] = _f(
-        "uniform", "Per-beam factor on the three thresholds: uniform (the same thresholds for every "
-        "beam, the paper), power_law (density (r+1) f^r on (0, 1], r = threshold_exponent), weibull "
-        "(scale 1, modulus threshold_weibull_modulus); drawn from the seed")
-    threshold_exponent: float = _f(-0.7, "Exponent r of the power-law threshold distribution (-)", gt=-1)
-    threshold_weibull_modulus: float = _f(3.0, "Modulus m of the Weibull threshold distribution (-)", gt=0)
-    threshold_seed: Optional[int] = _f(None, "Seed of the per-beam threshold factors (-); None = the "
-                                       "rock's seed", ge=0, le=2**63 - 1)
-    bond_rest_state: Literal["tessellation", "settled"] = _f(
-        "tessellation", "When the beams become stress-free: tessellation (as built, the paper: beams "
-        "carry the tectonic load too) or settled (cemented in the packing settled under the tectonic "
-        "stress, which then stays in the contacts; beams carry only what the fluid adds)")
+    # --- rock (Table I); the core parameters' defaults, ranges and descriptions are the core's
+    thickness: float = _core("thickness")
+    density: float = _core("density")
+    young_modulus: float = _core("young_modulus")
+    shear_modulus: float = _core("shear_modulus")
+    granular_modulus: float = _core("granular_modulus")
+    contact_law: Literal["energy_conserving", "paper"] = _core("contact_law")
+    damping: float = _core("damping")
+    threshold_tensile: float = _core("threshold_tensile")
+    threshold_shear: float = _core("threshold_shear")
+    threshold_angle: float = _core("threshold_angle")
+    threshold_distribution: Literal["uniform", "power_law", "weibull"] = _core("threshold_distribution")
+    threshold_exponent: float = _core("threshold_exponent")
+    threshold_weibull_modulus: float = _core("threshold_weibull_modulus")
+    threshold_seed: Optional[int] = _core("threshold_seed", default=None)
+    bond_rest_state: Literal["tessellation", "settled"] = _core("bond_rest_state")
     # --- tectonic stress
-    sigma_x: float = _f(0.0, "Stress on the border elements normal to x, compressive positive (Pa)", ge=0)
-    sigma_y: float = _f(0.0, "Stress on the border elements normal to y, compressive positive (Pa)", ge=0)
-    border_width: float = _f(6.0, "Width of the border elements (m)", gt=0)
-    boundary: Literal["free", "walls"] = _f(
-        "free", "What closes the sides without stress: free (free surfaces, the fluid escapes there) "
-        "or walls (a closed box: a border element held in place, the far-field rock)")
-    stress_ramp_time: float = _f(0.5, "Time over which the border stress ramps up from zero (s)", ge=0)
-    settle_tolerance: float = _f(1e-6, "Settling ends when kinetic < this x elastic energy (-)", gt=0)
-    settle_max_time: float = _f(5.0, "Settling ends at the latest after this long (s)", ge=0)
+    sigma_x: float = _core("sigma_x")
+    sigma_y: float = _core("sigma_y")
+    border_width: float = _core("border_width")
+    boundary: Literal["free", "walls"] = _core("boundary")
+    stress_ramp_time: float = _core("stress_ramp_time")
+    settle_tolerance: float = _core("settle_tolerance")
+    settle_max_time: float = _core("settle_max_time")
     # --- fluid
-    fluid_model: Literal["none", "constant", "column", "injection"] = _f(
-        "none", "Pressure law: none, constant (p0), column Eq. (9), injection Eq. (14)")
-    p0: float = _f(47e6, "Initial (column) or constant pressure p0 (Pa)", ge=0)
-    injection_rate: float = _f(0.0069, "Injection rate q of Eq. (14) (m^3/s)", ge=0)
-    column_section: float = _f(5.55e-3, "Pipe cross-section S of Eqs. (9) and (14) (m^2)", gt=0)
-    fluid_density: float = _f(1000.0, "Fracturing fluid density rho_f (kg/m^3)", gt=0)
-    gravity: float = _f(9.81, "Gravity g (m/s^2)", ge=0)
-    hole: Optional[tuple[float, float]] = Field(
-        None, description="Point (x, y) nearest to which the polygon removed at t = 0 lies (m); "
-        "None = domain centre", strict=False)
+    fluid_model: Literal["none", "constant", "column", "injection"] = _core("fluid_model")
+    p0: float = _core("p0")
+    injection_rate: float = _core("injection_rate")
+    column_section: float = _core("column_section")
+    fluid_density: float = _core("fluid_density")
+    gravity: float = _core("gravity")
+    hole: Optional[tuple[float, float]] = _core("hole", strict=False)
     # --- leak-off
-    leakoff: bool = _f(False, "Solve the Darcy leak-off, Eqs. (11)-(13)")
-    permeability: float = _f(4.934e-15, "Rock permeability k (m^2); 5 mD = 4.934e-15", gt=0)
-    viscosity: float = _f(1e-3, "Fluid dynamic viscosity mu (Pa s)", gt=0)
-    reservoir_pressure: float = _f(6.9e6, "Pore pressure on the domain edge (Pa)", ge=0)
-    leakoff_spacing: float = _f(1.0, "Node spacing of the leak-off finite-difference grid (m)", gt=0)
-    leakoff_every: int = _f(100, "Steps between re-rasterizations of the fluid region (steps)", ge=1)
+    leakoff: bool = _core("leakoff")
+    permeability: float = _core("permeability")
+    viscosity: float = _core("viscosity")
+    reservoir_pressure: float = _core("reservoir_pressure")
+    leakoff_spacing: float = _core("leakoff_spacing")
+    leakoff_every: int = _core("leakoff_every")
     # --- numerics and stopping
-    dt: float = _f(1e-4, "Time step (s)", gt=0)
-    force_dt: bool = _f(False, "Accept a dt above the critical time step estimate")
-    neighbor_skin: Optional[float] = _f(None, "Neighbour-list skin (m); None = 5% of the cell", gt=0)
-    t_end: Optional[float] = _f(None, "End time of the fluid phase (s); None = no limit", gt=0)
-    stop_at_equilibrium: bool = _f(False, "Stop when pressure and broken-beam count are steady")
-    equilibrium_window: float = _f(60.0, "Window over which the equilibrium must hold (s)", gt=0)
-    equilibrium_tolerance: float = _f(1e-3, "Relative pressure change allowed over the window (-)", gt=0)
-    target_volume: Optional[float] = _f(None, "Stop when the fracture volume V reaches this (m^3); "
-                                        "None = no limit", gt=0)
-    stop_at_breakthrough: bool = _f(True, "Stop when the fluid reaches the domain edge")
-    loading: Literal["dynamic", "quasi_static"] = _f(
-        "dynamic", "Fluid clock: dynamic (one step of dt advances the fluid time by dt, the paper) or "
-        "quasi_static (while the rock is at rest a step advances the fluid time by up to "
-        "quasi_static_max_speedup dt; any break or imbalance drops back to dt; docs/MODEL.md)")
-    quasi_static_max_speedup: int = _f(1000, "Largest fluid-time step of the quasi-static loading (dt)",
-                                       ge=1, le=1_000_000)
-    quasi_static_force_tolerance: float = _f(
-        5e-3, "The rock is at rest while every net polygon force is below this fraction of the load "
-        "scale (pressure or stress x mean polygon size x h) (-)", gt=0)
-    quasi_static_quiet_steps: int = _f(200, "Steps without a break before the fluid clock may speed "
-                                       "up (steps)", ge=0)
+    dt: float = _core("dt")
+    force_dt: bool = _core("force_dt")
+    neighbor_skin: Optional[float] = _core("neighbor_skin")
+    t_end: Optional[float] = _core("t_end")
+    stop_at_equilibrium: bool = _core("stop_at_equilibrium")
+    equilibrium_window: float = _core("equilibrium_window")
+    equilibrium_tolerance: float = _core("equilibrium_tolerance")
+    target_volume: Optional[float] = _core("target_volume")
+    stop_at_breakthrough: bool = _core("stop_at_breakthrough")
+    loading: Literal["dynamic", "quasi_static"] = _core("loading")
+    quasi_static_max_speedup: int = _core("quasi_static_max_speedup")
+    quasi_static_force_tolerance: float = _core("quasi_static_force_tolerance")
+    quasi_static_quiet_steps: int = _core("quasi_static_quiet_steps")
     # --- run loop and outputs (Python only)
     record_every: float = _f(1.0, "Interval between history rows (s of fluid time)", gt=0)
     snapshot_every: Optional[float] = _f(10.0, "Interval between snapshots (s); None = only the last", gt=0)

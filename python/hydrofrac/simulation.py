@@ -179,8 +179,8 @@ class Simulation:
             polygons = [np.ascontiguousarray(p, dtype=np.float64).reshape(-1, 2) for p in polygons]
         try:
             self._sim = core.Simulation(self.config.core_params(), polygons)
-        except ValueError as err:  # the core names the field first
-            raise ConfigError(str(err).splitlines()[0], str(err).split(":")[0]) from None
+        except core.ParameterError as err:
+            raise ConfigError(str(err), err.field) from None
         self._state = _RunState()
 
     # ---------------------------------------------------------------- state

@@ -14,6 +14,9 @@ pub enum DemError {
     Diverged { step: u64, body: usize, message: String },
     /// A linear solve failed or its residual check did not pass.
     Solver(String),
+    /// The fluid region's boundary walk did not close (a broken side topology): the fracture
+    /// area and volume are not defined, so the run stops rather than carry them on.
+    FluidRegion(String),
     /// Bad checkpoint data.
     Checkpoint(String),
 }
@@ -33,6 +36,7 @@ impl fmt::Display for DemError {
                 write!(f, "simulation diverged at step {step} (polygon {body}): {message}")
             }
             DemError::Solver(m) => write!(f, "leak-off solver: {m}"),
+            DemError::FluidRegion(m) => write!(f, "fluid region: {m}"),
             DemError::Checkpoint(m) => write!(f, "checkpoint: {m}"),
         }
     }

@@ -16,15 +16,23 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
 create_exception!(_core, SimulationError, PyRuntimeError, "The simulation diverged or a solver failed.");
+create_exception!(_core, ParameterError, PyValueError, "A parameter is out of its range; `.field` names it.");
 
 /// Steps run at most between two looks at the clock.
 const SIGNAL_CHECK_CHUNK: u64 = 200;
 /// Wall time between two checks for Ctrl-C.
 const SIGNAL_CHECK_INTERVAL: std::time::Duration = std::time::Duration::from_millis(200);
 
+/// A `ParameterError` whose message starts with the field and whose `.field` names it.
+fn param_error(field: &str, message: impl std::fmt::Display) -> PyErr {
+    let err = ParameterError::new_err(format!("{field}: {message}"));
+    Python::attach(|py| err.value(py).setattr("field", field).map(|_| err)).unwrap_or_else(|setattr_failed| setattr_failed)
+}
+
 fn to_py_err(e: DemError) -> PyErr {
     match e {
-        DemError::InvalidParameter { .. } | DemError::Geometry(_) => PyValueError::new_err(e.to_string()),
+        DemError::InvalidParameter { field, message } => param_error(&field, message),
+        DemError::Geometry(_) => PyValueError::new_err(e.to_string()),
         _ => SimulationError::new_err(e.to_string()),
     }
 }
@@ -63,7 +71,7 @@ fn to_value(key: &str, v: &Bound<'_, PyAny>) -> PyResult<Value> {
     if let Ok(p) = v.extract::<(f64, f64)>() {
         return Ok(Value::Point([p.0, p.1]));
     }
-    Err(PyValueError::new_err(format!("{key}: unsupported value type {}", v.get_type().name()?)))
+    Err(param_error(key, format!("unsupported value type {}", v.get_type().name()?)))
 }
 
 /// Lattice settings that are not part of `Params`.
@@ -81,20 +89,20 @@ fn parse_params(dict: &Bound<'_, PyDict>) -> PyResult<(Params, Lattice)> {
     for (k, v) in dict.iter() {
         let key: String = k.extract()?;
         let int = |name: &str| -> PyResult<i64> {
-            v.extract::<i64>().map_err(|_| PyValueError::new_err(format!("{name}: must be an integer, got {v}")))
+            v.extract::<i64>().map_err(|_| param_error(name, format!("must be an integer, got {v}")))
         };
         match key.as_str() {
             "nx" | "ny" => {
                 let n = int(&key)?;
                 if n < 1 {
-                    return Err(PyValueError::new_err(format!("{key}: must be >= 1, got {n}")));
+                    return Err(param_error(&key, format!("must be >= 1, got {n}")));
                 }
                 if key == "nx" { lattice.nx = n as usize } else { lattice.ny = n as usize }
             }
             "seed" => {
                 let s = int("seed")?;
                 if s < 0 {
-                    return Err(PyValueError::new_err(format!("seed: must be >= 0, got {s}")));
+                    return Err(param_error("seed", format!("must be >= 0, got {s}")));
                 }
                 lattice.seed = s as u64;
                 // The per-beam threshold factors follow the rock's seed unless given apart.
@@ -103,7 +111,7 @@ fn parse_params(dict: &Bound<'_, PyDict>) -> PyResult<(Params, Lattice)> {
                 }
             }
             "cell" | "jitter" => {
-                let x: f64 = v.extract().map_err(|_| PyValueError::new_err(format!("{key}: must be a number, got {v}")))?;
+                let x: f64 = v.extract().map_err(|_| param_error(&key, format!("must be a number, got {v}")))?;
                 if key == "cell" { lattice.cell = x } else { lattice.jitter = x }
             }
             _ => params.set(&key, &to_value(&key, &v)?).map_err(to_py_err)?,
@@ -152,6 +160,48 @@ pub(crate) fn params_dict<'py>(py: Python<'py>, params: &Params) -> PyResult<Bou
         }
     }
     Ok(d)
+}
+
+/// The parameter schema (`model::spec`): one dict per parameter with `name`, `unit`, `kind`
+/// ("real", "integer", "flag", "choice", "point"), `optional`, `default`, `description` and, by
+/// kind, `min`/`min_inclusive`/`max`/`max_inclusive` or `choices`.
+#[pyfunction]
+fn param_spec(py: Python<'_>) -> PyResult<Bound<'_, PyList>> {
+    use dem_core::model::{Domain, PARAM_SPEC};
+    let defaults = params_dict(py, &Params::default())?;
+    let out = PyList::empty(py);
+    for s in PARAM_SPEC {
+        let d = PyDict::new(py);
+        d.set_item("name", s.name)?;
+        d.set_item("unit", s.unit)?;
+        d.set_item("optional", s.optional)?;
+        d.set_item("description", s.description)?;
+        d.set_item("default", defaults.get_item(s.name)?)?;
+        match s.domain {
+            Domain::Real { min, min_inclusive, max, max_inclusive } => {
+                d.set_item("kind", "real")?;
+                d.set_item("min", min)?;
+                d.set_item("min_inclusive", min_inclusive)?;
+                d.set_item("max", max)?;
+                d.set_item("max_inclusive", max_inclusive)?;
+            }
+            Domain::Integer { min, max } => {
+                d.set_item("kind", "integer")?;
+                d.set_item("min", min)?;
+                d.set_item("min_inclusive", true)?;
+                d.set_item("max", max)?;
+                d.set_item("max_inclusive", true)?;
+            }
+            Domain::Flag => d.set_item("kind", "flag")?,
+            Domain::Choice(names) => {
+                d.set_item("kind", "choice")?;
+                d.set_item("choices", names.to_vec())?;
+            }
+            Domain::Point => d.set_item("kind", "point")?,
+        }
+        out.append(d)?;
+    }
+    Ok(out)
 }
 
 /// The core's defaults (`Params::default()`), by config name: the one source the Python
@@ -261,6 +311,7 @@ fn critical_dt(params: &Bound<'_, PyDict>) -> PyResult<f64> {
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("SimulationError", m.py().get_type::<SimulationError>())?;
+    m.add("ParameterError", m.py().get_type::<ParameterError>())?;
     m.add_class::<simulation::PySimulation>()?;
     m.add_function(wrap_pyfunction!(tessellate, m)?)?;
     m.add_function(wrap_pyfunction!(overlap, m)?)?;
@@ -269,5 +320,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(damping_for_restitution, m)?)?;
     m.add_function(wrap_pyfunction!(critical_dt, m)?)?;
     m.add_function(wrap_pyfunction!(default_params, m)?)?;
+    m.add_function(wrap_pyfunction!(param_spec, m)?)?;
     Ok(())
 }

@@ -159,15 +159,6 @@ impl PySimulation {
                 }
             };
             done += did;
-            if self.sim.region.open_loops > 0 {
-                // The area of an unclosed walk means nothing: stop rather than run on it.
-                let why = format!(
-                    "fluid region: {} boundary walk(s) do not close (broken side topology); the fracture area is not defined",
-                    self.sim.region.open_loops
-                );
-                self.failed = Some(why.clone());
-                return Err(SimulationError::new_err(why));
-            }
             if early || self.sim.state.phase == Phase::Stopped {
                 break;
             }

@@ -5,6 +5,7 @@ pub mod beams;
 pub mod bodies;
 pub mod borders;
 pub mod params;
+pub mod spec;
 pub mod topology;
 pub mod values;
 
@@ -17,6 +18,7 @@ pub use bodies::Bodies;
 pub use borders::Borders;
 pub use params::{BondRestState, Boundary, ContactLaw, FluidModel, Loading, Params, ThresholdDistribution};
 pub use topology::Topology;
+pub use spec::{param_spec, Domain, ParamSpec, PARAM_SPEC};
 pub use values::Value;
 
 /// Everything that describes the rock at rest: parameters, polygons, beams, borders, sides.

@@ -127,6 +127,17 @@ impl Simulation {
             leakoff,
             model,
         };
+        if sim.model.params.fluid_model != FluidModel::None && on_domain_edge(&sim.model, hole_polygon(&sim.model)?) {
+            let (field, why) = match sim.model.params.hole {
+                Some(_) => ("hole", "the polygon nearest this point"),
+                None => ("nx", "with so few polygons the centre polygon"),
+            };
+            return Err(DemError::param(
+                field,
+                format!("{why} lies on the domain edge, so the fluid would leave the domain at once (allowed: a hole point \
+                         whose polygon has no side on the edge, nx, ny >= 3)"),
+            ));
+        }
         if !settling {
             sim.start_fluid()?;
         }
@@ -195,7 +206,7 @@ impl Simulation {
         });
         self.state.dissipated_energy += dissipated;
         let broke = self.timed(Stage::Breaking, Self::break_beams);
-        let spread = self.timed(Stage::FluidRegion, |sim| sim.update_fluid_region(broke));
+        let spread = self.timed(Stage::FluidRegion, |sim| sim.update_fluid_region(broke))?;
         let ticks = self.timed(Stage::FluidClock, |sim| sim.advance_clock(broke, until))?;
         self.timed(Stage::Leakoff, |sim| sim.update_leakoff(spread, ticks))?;
         self.timed(Stage::PressureLaw, Self::update_pressure);
@@ -282,16 +293,23 @@ impl Simulation {
     }
 
     /// Spreads the fluid into newly broken connected cracks, walks the boundary, and updates
-    /// the fracture volume.
-    fn update_fluid_region(&mut self, broke: bool) -> bool {
+    /// the fracture volume. A walk that does not close (broken side topology) is an error: the
+    /// area it would give means nothing.
+    fn update_fluid_region(&mut self, broke: bool) -> Result<bool> {
         if !self.fluid_active() {
-            return false;
+            return Ok(false);
         }
         let m = &self.model;
         let spread = broke && self.region.spread(&m.topology, &m.bodies, &m.beams);
         self.region.walk(&m.topology, &m.bodies);
+        if self.region.open_loops > 0 {
+            return Err(DemError::FluidRegion(format!(
+                "{} boundary walk(s) do not close at step {} (broken side topology); the fracture area is not defined",
+                self.region.open_loops, self.state.step
+            )));
+        }
         self.state.fracture_volume = m.params.thickness * (self.region.area - self.region.initial_area);
-        spread
+        Ok(spread)
     }
 
     /// Leak-off rate from the cached conductance; re-rasterizes the fluid region every
@@ -407,19 +425,13 @@ impl Simulation {
         if m.params.fluid_model == FluidModel::None {
             return Ok(());
         }
-        let d = m.tessellation.domain;
-        let target = match m.params.hole {
-            Some([x, y]) => Vec2::new(x, y),
-            None => Vec2::new(0.5 * (d[0] + d[2]), 0.5 * (d[1] + d[3])),
-        };
-        let hole = (0..m.bodies.len())
-            .filter(|&i| m.bodies.active[i])
-            .min_by(|&a, &b| {
-                let da = (m.bodies.position[a] - target).norm2();
-                let db = (m.bodies.position[b] - target).norm2();
-                da.total_cmp(&db).then(a.cmp(&b))
-            })
-            .ok_or_else(|| DemError::Geometry("no polygon to remove for the hole".into()))?;
+        let hole = hole_polygon(m)?;
+        if on_domain_edge(m, hole) {
+            return Err(DemError::FluidRegion(format!(
+                "the polygon nearest the hole point ({hole}) lies on the domain edge after settling: the fluid would \
+                 leave the domain at once"
+            )));
+        }
         m.bodies.active[hole] = false;
         m.bodies.velocity[hole] = Vec2::ZERO;
         m.bodies.angular_velocity[hole] = 0.0;
@@ -545,6 +557,30 @@ impl Simulation {
             _ => 0.0,
         }
     }
+}
+
+/// The present polygon nearest the hole point (the domain centre by default): the one removed at
+/// t = 0. Ties go to the lower index.
+fn hole_polygon(m: &Model) -> Result<usize> {
+    let d = m.tessellation.domain;
+    let target = match m.params.hole {
+        Some([x, y]) => Vec2::new(x, y),
+        None => Vec2::new(0.5 * (d[0] + d[2]), 0.5 * (d[1] + d[3])),
+    };
+    (0..m.bodies.len())
+        .filter(|&i| m.bodies.active[i])
+        .min_by(|&a, &b| {
+            let da = (m.bodies.position[a] - target).norm2();
+            let db = (m.bodies.position[b] - target).norm2();
+            da.total_cmp(&db).then(a.cmp(&b))
+        })
+        .ok_or_else(|| DemError::Geometry("no polygon to remove for the hole".into()))
+}
+
+/// Whether polygon `i` has a side on the domain edge (the fluid region's walk cannot close
+/// around a hole open to the outside).
+fn on_domain_edge(m: &Model, i: usize) -> bool {
+    m.tessellation.edge_labels[i].iter().any(|l| matches!(l, crate::geometry::voronoi::SideLabel::Border(_)))
 }
 
 /// One rayon pool per process, sized by `rayon::current_num_threads()` when first needed (and

@@ -1,0 +1,262 @@
+//! The parameter schema: every parameter's name, unit, allowed values and description, in one
+//! table. `Params::validate` checks against it, the bindings export it (`_core.param_spec()`)
+//! and the Python `Config` takes its defaults, ranges and descriptions from it, so the three
+//! cannot drift apart. Defaults are `Params::default()` (read through the name table).
+
+use super::params::Params;
+use super::values::Value;
+use crate::error::{DemError, Result};
+
+/// What values a parameter takes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Domain {
+    /// A finite number in the range; each bound inclusive or not (`f64::INFINITY` = none).
+    Real { min: f64, min_inclusive: bool, max: f64, max_inclusive: bool },
+    /// An integer in `min..=max`.
+    Integer { min: u64, max: u64 },
+    Flag,
+    /// One of these names.
+    Choice(&'static [&'static str]),
+    /// A point `[x, y]` of finite coordinates.
+    Point,
+}
+
+/// One parameter of the schema.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ParamSpec {
+    pub name: &'static str,
+    /// SI unit ("-" dimensionless, "steps", "dt" for multiples of the time step).
+    pub unit: &'static str,
+    pub domain: Domain,
+    /// May also be "none" (no limit / derived): `None` in Python, `inf` or null in the core.
+    pub optional: bool,
+    pub description: &'static str,
+}
+
+const fn real(min: f64, min_inclusive: bool, max: f64, max_inclusive: bool) -> Domain {
+    Domain::Real { min, min_inclusive, max, max_inclusive }
+}
+const POSITIVE: Domain = real(0.0, false, f64::INFINITY, false);
+const NON_NEGATIVE: Domain = real(0.0, true, f64::INFINITY, false);
+const THRESHOLD: Domain = real(0.0, false, 1.0, true);
+const SEED: Domain = Domain::Integer { min: 0, max: i64::MAX as u64 };
+
+macro_rules! spec {
+    ($name:ident, $unit:literal, $domain:expr, $description:literal) => {
+        ParamSpec { name: stringify!($name), unit: $unit, domain: $domain, optional: false, description: $description }
+    };
+    ($name:ident, $unit:literal, $domain:expr, optional, $description:literal) => {
+        ParamSpec { name: stringify!($name), unit: $unit, domain: $domain, optional: true, description: $description }
+    };
+}
+
+/// Every parameter of the core, grouped as in the config file.
+pub const PARAM_SPEC: &[ParamSpec] = &[
+    // rock (Table I)
+    spec!(thickness, "m", POSITIVE, "Slab thickness h"),
+    spec!(density, "kg/m^3", POSITIVE, "Rock density"),
+    spec!(young_modulus, "Pa", POSITIVE, "Tensile Young modulus E of the beams"),
+    spec!(shear_modulus, "Pa", POSITIVE, "Shear modulus G of the beams"),
+    spec!(granular_modulus, "Pa", POSITIVE, "Granular modulus Y of the overlap repulsion, Eq. (5)"),
+    spec!(contact_law, "-", Domain::Choice(&["energy_conserving", "paper"]),
+        "Overlap repulsion magnitude: energy_conserving (Y h A L_chord / (L_c L_ref), equal to Eq. (5) for face \
+         contacts of neighbours) or paper (Y h A / L_c as written; not a potential force, see docs/MODEL.md)"),
+    spec!(damping, "N s/m", NON_NEGATIVE, "Viscous damping C of Eq. (6)"),
+    spec!(threshold_tensile, "-", THRESHOLD, "Breaking threshold t_t on the tensile strain, Eq. (4)"),
+    spec!(threshold_shear, "-", THRESHOLD, "Breaking threshold t_s on the shear strain, Eq. (4)"),
+    spec!(threshold_angle, "rad", THRESHOLD, "Breaking threshold t_a on the end rotation, Eq. (4)"),
+    spec!(threshold_distribution, "-", Domain::Choice(&["uniform", "power_law", "weibull"]),
+        "Per-beam factor on the three thresholds: uniform (the same thresholds for every beam, the paper), \
+         power_law (density (r+1) f^r on (0, 1], r = threshold_exponent), weibull (scale 1, modulus \
+         threshold_weibull_modulus); drawn from the seed"),
+    spec!(threshold_exponent, "-", real(-1.0, false, f64::INFINITY, false), "Exponent r of the power-law threshold distribution"),
+    spec!(threshold_weibull_modulus, "-", POSITIVE, "Modulus m of the Weibull threshold distribution"),
+    spec!(threshold_seed, "-", SEED, optional, "Seed of the per-beam threshold factors; none = the rock's seed"),
+    spec!(bond_rest_state, "-", Domain::Choice(&["tessellation", "settled"]),
+        "When the beams become stress-free: tessellation (as built, the paper: beams carry the tectonic load \
+         too) or settled (cemented in the packing settled under the tectonic stress, which then stays in the \
+         contacts; beams carry only what the fluid adds)"),
+    // tectonic stress
+    spec!(sigma_x, "Pa", NON_NEGATIVE, "Stress on the border elements normal to x, compressive positive"),
+    spec!(sigma_y, "Pa", NON_NEGATIVE, "Stress on the border elements normal to y, compressive positive"),
+    spec!(border_width, "m", POSITIVE, "Width of the border elements"),
+    spec!(boundary, "-", Domain::Choice(&["free", "walls"]),
+        "What closes the sides without stress: free (free surfaces, the fluid escapes there) or walls (a \
+         closed box: a border element held in place, the far-field rock)"),
+    spec!(stress_ramp_time, "s", NON_NEGATIVE, "Time over which the border stress ramps up from zero"),
+    spec!(settle_tolerance, "-", POSITIVE, "Settling ends when kinetic < this x elastic energy"),
+    spec!(settle_max_time, "s", NON_NEGATIVE, "Settling ends at the latest after this long"),
+    // fluid
+    spec!(fluid_model, "-", Domain::Choice(&["none", "constant", "column", "injection"]),
+        "Pressure law: none, constant (p0), column Eq. (9), injection Eq. (14)"),
+    spec!(p0, "Pa", NON_NEGATIVE, "Initial (column) or constant pressure p0"),
+    spec!(injection_rate, "m^3/s", NON_NEGATIVE, "Injection rate q of Eq. (14)"),
+    spec!(column_section, "m^2", POSITIVE, "Pipe cross-section S of Eqs. (9) and (14)"),
+    spec!(fluid_density, "kg/m^3", POSITIVE, "Fracturing fluid density rho_f"),
+    spec!(gravity, "m/s^2", NON_NEGATIVE, "Gravity g"),
+    spec!(hole, "m", Domain::Point, optional, "Point (x, y) nearest to which the polygon removed at t = 0 lies; none = domain centre"),
+    // leak-off
+    spec!(leakoff, "-", Domain::Flag, "Solve the Darcy leak-off, Eqs. (11)-(13)"),
+    spec!(permeability, "m^2", POSITIVE, "Rock permeability k; 5 mD = 4.934e-15"),
+    spec!(viscosity, "Pa s", POSITIVE, "Fluid dynamic viscosity mu"),
+    spec!(reservoir_pressure, "Pa", NON_NEGATIVE, "Pore pressure on the domain edge"),
+    spec!(leakoff_spacing, "m", POSITIVE, "Node spacing of the leak-off finite-difference grid"),
+    spec!(leakoff_every, "steps", Domain::Integer { min: 1, max: i64::MAX as u64 }, "Steps between re-rasterizations of the fluid region"),
+    // numerics and stopping
+    spec!(dt, "s", POSITIVE, "Time step"),
+    spec!(force_dt, "-", Domain::Flag, "Accept a dt above the critical time step estimate"),
+    spec!(neighbor_skin, "m", POSITIVE, optional, "Neighbour-list skin; none = 5% of the mean polygon size"),
+    spec!(t_end, "s", POSITIVE, optional, "End time of the fluid phase; none = no limit"),
+    spec!(stop_at_equilibrium, "-", Domain::Flag, "Stop when pressure and broken-beam count are steady"),
+    spec!(equilibrium_window, "s", POSITIVE, "Window over which the equilibrium must hold"),
+    spec!(equilibrium_tolerance, "-", POSITIVE, "Relative pressure change allowed over the window"),
+    spec!(target_volume, "m^3", POSITIVE, optional, "Stop when the fracture volume V reaches this; none = no limit"),
+    spec!(stop_at_breakthrough, "-", Domain::Flag, "Stop when the fluid reaches the domain edge"),
+    spec!(loading, "-", Domain::Choice(&["dynamic", "quasi_static"]),
+        "Fluid clock: dynamic (one step of dt advances the fluid time by dt, the paper) or quasi_static (while \
+         the rock is at rest a step advances the fluid time by up to quasi_static_max_speedup dt; any break or \
+         imbalance drops back to dt; docs/MODEL.md)"),
+    spec!(quasi_static_max_speedup, "dt", Domain::Integer { min: 1, max: 1_000_000 }, "Largest fluid-time step of the quasi-static loading"),
+    spec!(quasi_static_force_tolerance, "-", POSITIVE,
+        "The rock is at rest while every net polygon force is below this fraction of the load scale (pressure \
+         or stress x mean polygon size x h)"),
+    spec!(quasi_static_quiet_steps, "steps", Domain::Integer { min: 0, max: i64::MAX as u64 }, "Steps without a break before the fluid clock may speed up"),
+];
+
+/// The schema entry of `name`.
+pub fn param_spec(name: &str) -> Option<&'static ParamSpec> {
+    PARAM_SPEC.iter().find(|s| s.name == name)
+}
+
+impl Domain {
+    /// The allowed values in words, for error messages.
+    pub fn describe(&self) -> String {
+        match *self {
+            Domain::Real { min, min_inclusive, max, max_inclusive } => {
+                let lower = if min.is_finite() { Some(format!("{} {min}", if min_inclusive { ">=" } else { ">" })) } else { None };
+                let upper = if max.is_finite() { Some(format!("{} {max}", if max_inclusive { "<=" } else { "<" })) } else { None };
+                match (lower, upper) {
+                    (Some(l), Some(u)) => format!("a finite number {l} and {u}"),
+                    (Some(b), None) | (None, Some(b)) => format!("a finite number {b}"),
+                    (None, None) => "a finite number".into(),
+                }
+            }
+            Domain::Integer { min, max } => format!("an integer in {min}..={max}"),
+            Domain::Flag => "true or false".into(),
+            Domain::Choice(names) => format!("one of {}", names.join(", ")),
+            Domain::Point => "a point [x, y] of finite numbers".into(),
+        }
+    }
+
+    fn allows(&self, v: &Value) -> bool {
+        match (*self, v) {
+            (Domain::Real { min, min_inclusive, max, max_inclusive }, Value::Float(x)) => {
+                let x = *x;
+                x.is_finite() && (x > min || (min_inclusive && x == min)) && (x < max || (max_inclusive && x == max))
+            }
+            (Domain::Integer { min, max }, Value::Int(i)) => *i >= 0 && (min..=max).contains(&(*i as u64)),
+            (Domain::Flag, Value::Bool(_)) => true,
+            (Domain::Choice(names), Value::Str(s)) => names.contains(&s.as_str()),
+            (Domain::Point, Value::Point([x, y])) => x.is_finite() && y.is_finite(),
+            _ => false,
+        }
+    }
+}
+
+impl ParamSpec {
+    /// Checks one value; "none" (null, or +inf for a limit) passes when the parameter is optional.
+    pub fn check(&self, v: &Value) -> Result<()> {
+        let none = matches!(v, Value::Null) || matches!(v, Value::Float(x) if *x == f64::INFINITY);
+        if (self.optional && none) || self.domain.allows(v) {
+            return Ok(());
+        }
+        let shown = match v {
+            Value::Float(x) => x.to_string(),
+            Value::Int(i) => i.to_string(),
+            Value::Bool(b) => b.to_string(),
+            Value::Str(s) => format!("{s:?}"),
+            Value::Point([x, y]) => format!("[{x}, {y}]"),
+            Value::Null => "none".into(),
+        };
+        let none_too = if self.optional { " (or none)" } else { "" };
+        Err(DemError::param(self.name, format!("must be {}{none_too}, got {shown}", self.domain.describe())))
+    }
+}
+
+impl Params {
+    /// Checks every parameter against the schema ([`PARAM_SPEC`]).
+    pub fn validate(&self) -> Result<()> {
+        for (name, value) in self.values() {
+            let spec = param_spec(name).ok_or_else(|| DemError::param(name, "missing from the parameter schema"))?;
+            spec.check(&value)?;
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_schema_and_the_name_table_list_the_same_parameters_once() {
+        let names: Vec<&str> = Params::default().values().into_iter().map(|(n, _)| n).collect();
+        let mut spec: Vec<&str> = PARAM_SPEC.iter().map(|s| s.name).collect();
+        let mut sorted = names.clone();
+        sorted.sort_unstable();
+        spec.sort_unstable();
+        assert_eq!(sorted, spec);
+        spec.dedup();
+        assert_eq!(spec.len(), PARAM_SPEC.len());
+    }
+
+    #[test]
+    fn every_choice_is_accepted_by_the_name_table_and_others_are_not() {
+        for s in PARAM_SPEC {
+            if let Domain::Choice(names) = s.domain {
+                for &n in names {
+                    let mut p = Params::default();
+                    p.set(s.name, &Value::Str(n.into())).unwrap_or_else(|e| panic!("{}: {n}: {e}", s.name));
+                    p.validate().unwrap();
+                }
+                assert!(Params::default().set(s.name, &Value::Str("bogus".into())).is_err(), "{}", s.name);
+            }
+        }
+    }
+
+    #[test]
+    fn defaults_pass_and_values_just_outside_each_range_name_the_field() {
+        Params::default().validate().unwrap();
+        for s in PARAM_SPEC {
+            let outside = match s.domain {
+                Domain::Real { min, min_inclusive, max, max_inclusive } => {
+                    let mut v = vec![f64::NAN];
+                    if min.is_finite() {
+                        v.push(if min_inclusive { min - 1e-9 } else { min });
+                    }
+                    if max.is_finite() {
+                        v.push(if max_inclusive { max + 1e-9 } else { max });
+                    }
+                    v.into_iter().map(Value::Float).collect::<Vec<_>>()
+                }
+                Domain::Integer { min, max } => {
+                    let mut v = vec![];
+                    if min > 0 {
+                        v.push(Value::Int(min as i64 - 1));
+                    }
+                    if max < i64::MAX as u64 {
+                        v.push(Value::Int(max as i64 + 1));
+                    }
+                    v
+                }
+                _ => vec![],
+            };
+            for v in outside {
+                let mut p = Params::default();
+                // Out-of-range values are refused either by the name table or by validate.
+                let err = p.set(s.name, &v).and_then(|_| p.validate()).expect_err(&format!("{} = {v:?} accepted", s.name));
+                assert!(err.to_string().starts_with(&format!("{}:", s.name)), "{err}");
+            }
+        }
+    }
+}
