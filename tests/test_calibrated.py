@@ -45,8 +45,9 @@ def _injection(loading: str) -> tuple[float, float, int, float, int]:
 def test_quasi_static_reproduces_the_dynamic_injection():
     """The quasi-static loading against the dynamic reference on the same rock and injection:
     breakdown time and peak pressure within 3 %, final fracture area and broken beams within
-    10 % (measured at 10x10 with tolerance 1e-2: +0.9 %, +0.6 %, -0.3 %, -4 %; at 12x12 with
-    the default 5e-3: +0.5 %, +1.3 %, -0.2 %, 0 %; docs/PERFORMANCE.md)."""
+    10 % (measured with the criticality-weighted clock, docs/MODEL.md §11: here +0.4 %, +0.7 %,
+    22 vs 22 beams, -0.01 %; at 12x12 and the paper's rate x 2, +0.6 %, +1.2 %, 30 vs 30, -0.2 %;
+    docs/PERFORMANCE.md)."""
     dyn = _injection("dynamic")
     qs = _injection("quasi_static")
     assert dyn[2] >= 5, "the reference must fracture"
@@ -54,9 +55,9 @@ def test_quasi_static_reproduces_the_dynamic_injection():
     assert qs[1] == pytest.approx(dyn[1], rel=0.03)
     assert qs[2] == pytest.approx(dyn[2], rel=0.10, abs=1)
     assert qs[3] == pytest.approx(dyn[3], rel=0.10)
-    # A ramp 50x the paper's leaves little quiet time: the gain in steps is small here (1.6x);
-    # at the paper's rate it is 40x (12x12, docs/PERFORMANCE.md).
-    assert qs[4] < 0.8 * dyn[4]
+    # A ramp 50x the paper's leaves little quiet time: the gain in steps is small here (2.3x:
+    # 105,475 vs 240,000 steps); at the paper's rate x 2 it is 88x (12x12, docs/PERFORMANCE.md).
+    assert qs[4] < 0.6 * dyn[4]
 
 
 def test_column_law_fracture_grows_in_steps_from_47_mpa():

@@ -141,8 +141,10 @@ def test_quasi_static_follows_the_dynamic_ramp_in_far_fewer_steps():
     # Eq. (14) with the rock at rest: p = rho_f g (q t - V) / S in both, to 1e-3 of p.
     assert np.allclose(qs["p"], dyn["p"], rtol=1e-3, atol=1e3)
     # The opening follows the load with a lag bounded by the force tolerance (5e-3 of the load
-    # scale): measured 3 % of the final opening here; asserted within 5 % at every record.
-    assert np.allclose(qs["V"], dyn["V"], rtol=0, atol=0.05 * dyn["V"].max())
+    # scale) times 1 / MIN_CRITICALITY = 10: this rock never nears a threshold, so the clock may
+    # let it lag more than one about to break (docs/MODEL.md §11). Measured 9 % of the final
+    # opening here (3 % with the unweighted tolerance); asserted within 12 % at every record.
+    assert np.allclose(qs["V"], dyn["V"], rtol=0, atol=0.12 * dyn["V"].max())
     # The point of it: 20 s of fluid time in a small fraction of the steps.
     assert qs_sim._sim.step_count < 0.05 * dyn["step"].iloc[-1]
 

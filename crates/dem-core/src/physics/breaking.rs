@@ -33,6 +33,22 @@ pub fn break_mode(tensile: f64, shear: f64, rotation: f64, params: &Params, fact
     }
 }
 
+/// How close the rock is to a break: the largest ratio, over the intact beams, of a strain of
+/// Eq. (4) (tensile strain, shear strain, end rotation) to its threshold (1: the beam breaks).
+/// 0 when no beam is intact. Used by the quasi-static fluid clock (pipeline::loading).
+pub fn criticality(beams: &Beams, params: &Params) -> f64 {
+    // One division per beam (by its factor): this runs every quasi-static step.
+    let (to_t, to_s, to_a) = (1.0 / params.threshold_tensile, 1.0 / params.threshold_shear, 1.0 / params.threshold_angle);
+    let mut worst: f64 = 0.0;
+    for b in 0..beams.len() {
+        if beams.intact[b] {
+            let nominal = (beams.strain_tensile[b] * to_t).max(beams.strain_shear[b] * to_s).max(beams.end_rotation[b] * to_a);
+            worst = worst.max(nominal / beams.threshold_factor[b]);
+        }
+    }
+    worst
+}
+
 /// Applies Eq. (4) to every intact beam with the strains of the last force evaluation, marks
 /// the broken ones and logs them into `events`. Returns how many broke.
 pub fn break_beams(beams: &mut Beams, bodies: &Bodies, params: &Params, time: f64, step: u64, events: &mut Vec<BreakEvent>) -> usize {
@@ -71,5 +87,25 @@ mod tests {
         assert_eq!(break_mode(0.0051, 0.0, 0.0, &p, 0.5), Some(BreakMode::Tension));
         assert_eq!(break_mode(0.0, 0.0101, 0.0, &p, 0.5), Some(BreakMode::Shear));
         assert_eq!(break_mode(0.0, 0.0, 0.0149, &p, 0.5), None);
+    }
+
+    #[test]
+    fn criticality_is_the_largest_strain_over_threshold_of_an_intact_beam() {
+        let p = Params { threshold_tensile: 0.01, threshold_shear: 0.02, threshold_angle: 0.03, ..Params::default() };
+        let mut b = Beams {
+            body_i: vec![0; 3],
+            intact: vec![true, true, false],
+            threshold_factor: vec![1.0, 0.5, 1.0],
+            strain_tensile: vec![0.002, -0.5, 0.9],
+            strain_shear: vec![0.0, 0.004, 0.0],
+            end_rotation: vec![0.015, 0.0, 0.0],
+            ..Beams::default()
+        };
+        // Beam 0: rotation 0.015 / 0.03; beam 1: shear 0.004 / (0.5 x 0.02); beam 2 is broken.
+        assert!((criticality(&b, &p) - 0.5).abs() < 1e-12);
+        b.strain_shear[1] = 0.006;
+        assert!((criticality(&b, &p) - 0.6).abs() < 1e-12);
+        b.intact = vec![false; 3];
+        assert_eq!(criticality(&b, &p), 0.0);
     }
 }

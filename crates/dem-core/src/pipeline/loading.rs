@@ -6,6 +6,10 @@
 //! injected volume `q t`, the leak-off, the stop-rule clocks) by `speedup * dt`, with `speedup`
 //! grown while the rock is at rest and dropped back to 1 at any break or imbalance, so breaking
 //! and its dynamics are resolved exactly as in dynamic loading (load-rate scaling).
+//!
+//! "At rest" is judged on the lag that matters for breaking (`strain_lag`): the imbalance
+//! weighted by how close the rock is to a break, so a rock far from breaking (early in an
+//! injection, when the load is small and grows fast relative to itself) may lag relatively more.
 
 use crate::model::{Loading, Params};
 
@@ -28,9 +32,10 @@ impl FluidClock {
     /// The fluid-time step (in units of dt) of this mechanical step.
     ///
     /// `broke`: a beam broke in this step; `imbalance`: the largest net force on a polygon over
-    /// the load scale (0 at rest); `ticks_left`: steps of dt to the next fluid-time target (the
-    /// clock never steps past it).
-    pub fn advance(&mut self, params: &Params, broke: bool, imbalance: f64, ticks_left: u64) -> u64 {
+    /// the load scale (0 at rest); `criticality`: the largest strain of an intact beam over its
+    /// threshold (physics::breaking::criticality); `ticks_left`: steps of dt to the next
+    /// fluid-time target (the clock never steps past it).
+    pub fn advance(&mut self, params: &Params, broke: bool, imbalance: f64, criticality: f64, ticks_left: u64) -> u64 {
         if params.loading == Loading::Dynamic {
             return 1;
         }
@@ -39,7 +44,7 @@ impl FluidClock {
             return 1;
         }
         self.quiet_steps = self.quiet_steps.saturating_add(1);
-        if !(imbalance <= params.quasi_static_force_tolerance) {
+        if !(strain_lag(imbalance, criticality) <= params.quasi_static_force_tolerance) {
             // Too fast for the rock to follow (or NaN): halve.
             self.speedup = (self.speedup / 2).max(1);
         } else if self.quiet_steps >= params.quasi_static_quiet_steps {
@@ -48,6 +53,26 @@ impl FluidClock {
         }
         self.speedup.min(ticks_left.max(1))
     }
+}
+
+/// Lowest criticality weight of the imbalance (`strain_lag`): a rock far from breaking may lag,
+/// relative to its load, at most 1 / MIN_CRITICALITY = 10 times more than one at the point of
+/// breaking. It bounds the lag of the outputs that do not depend on breaking (opening, hence
+/// the pressure of Eq. 14) in a rock that never comes near a threshold: measured 9 % of the
+/// opening on an unbreakable rock under a ramp (3 % without the weight; tests/test_mechanisms.py),
+/// while the injection's steps before breakdown fall 4x (fig11-cal, docs/PERFORMANCE.md).
+pub const MIN_CRITICALITY: f64 = 0.1;
+
+/// The lag of the rock that matters for breaking, in units of the thresholds: the imbalance
+/// (net force over the load scale, i.e. the relative lag of the strains behind their
+/// equilibrium) times the criticality (largest strain over its threshold) clamped to
+/// [MIN_CRITICALITY, 1]. At the point of breaking (criticality 1) this is the imbalance itself,
+/// so breaks are timed as before; at a tenth of the breaking load the strains may lag ten times
+/// more relative to themselves, which is the same lag in units of the threshold. The load scale
+/// of the imbalance is the current load, so without the weight the early, small load (growing
+/// fast relative to itself) held the speed-up near 1 for the first seconds of an injection.
+pub fn strain_lag(imbalance: f64, criticality: f64) -> f64 {
+    imbalance * criticality.clamp(MIN_CRITICALITY, 1.0)
 }
 
 #[cfg(test)]
@@ -62,7 +87,7 @@ mod tests {
     fn dynamic_is_always_one() {
         let mut c = FluidClock::default();
         for _ in 0..1000 {
-            assert_eq!(c.advance(&Params::default(), false, 0.0, u64::MAX), 1);
+            assert_eq!(c.advance(&Params::default(), false, 0.0, 1.0, u64::MAX), 1);
         }
     }
 
@@ -72,20 +97,42 @@ mod tests {
         let mut c = FluidClock::default();
         let mut last = 0;
         for k in 0..200 {
-            last = c.advance(&p, false, 0.0, u64::MAX);
+            last = c.advance(&p, false, 0.0, 1.0, u64::MAX);
             if k < 9 {
                 assert_eq!(last, 1, "grew before the quiet steps at step {k}");
             }
         }
         assert_eq!(last, 100);
-        assert_eq!(c.advance(&p, false, 1.0, u64::MAX), 50);
-        assert_eq!(c.advance(&p, false, f64::NAN, u64::MAX), 25);
-        assert_eq!(c.advance(&p, true, 0.0, u64::MAX), 1);
+        assert_eq!(c.advance(&p, false, 1.0, 1.0, u64::MAX), 50);
+        assert_eq!(c.advance(&p, false, f64::NAN, 1.0, u64::MAX), 25);
+        assert_eq!(c.advance(&p, true, 0.0, 1.0, u64::MAX), 1);
         assert_eq!(c.quiet_steps, 0);
         // Never past the next target.
         for _ in 0..200 {
-            c.advance(&p, false, 0.0, u64::MAX);
+            c.advance(&p, false, 0.0, 1.0, u64::MAX);
         }
-        assert_eq!(c.advance(&p, false, 0.0, 7), 7);
+        assert_eq!(c.advance(&p, false, 0.0, 1.0, 7), 7);
+    }
+
+    #[test]
+    fn a_rock_far_from_breaking_may_lag_more() {
+        let p = qs();
+        let tol = p.quasi_static_force_tolerance;
+        let quiet = |c: &mut FluidClock| {
+            for _ in 0..200 {
+                c.advance(&p, false, 0.0, 1.0, u64::MAX);
+            }
+        };
+        let mut c = FluidClock::default();
+        quiet(&mut c);
+        // Imbalance 5x the tolerance at a fifth of the breaking strains: not too fast.
+        assert_eq!(c.advance(&p, false, 5.0 * tol, 0.19, u64::MAX), 100);
+        // The same imbalance near breaking: halve.
+        assert_eq!(c.advance(&p, false, 5.0 * tol, 0.9, u64::MAX), 50);
+        // No weight below MIN_CRITICALITY: 11x the tolerance is too fast even with no strain.
+        quiet(&mut c);
+        assert_eq!(c.advance(&p, false, 11.0 * tol, 0.0, u64::MAX), 50);
+        assert_eq!(strain_lag(2.0, 3.0), 2.0);
+        assert!(strain_lag(f64::NAN, 0.5).is_nan());
     }
 }

@@ -361,8 +361,12 @@ impl Simulation {
                 } else {
                     u64::MAX
                 };
-                let imbalance = if p.loading == crate::model::Loading::QuasiStatic { self.imbalance() } else { 0.0 };
-                let ticks = self.state.clock.advance(p, broke, imbalance, ticks_left);
+                let (imbalance, criticality) = if p.loading == crate::model::Loading::QuasiStatic {
+                    (self.imbalance(), crate::physics::breaking::criticality(&self.model.beams, p))
+                } else {
+                    (0.0, 0.0)
+                };
+                let ticks = self.state.clock.advance(p, broke, imbalance, criticality, ticks_left);
                 self.state.fluid_ticks += ticks;
                 self.state.time = self.state.fluid_ticks as f64 * dt;
                 Ok(ticks)
