@@ -41,6 +41,14 @@ def real_core():
 
 
 # ------------------------------------------------------------------ fake core
+class FakeParameterError(ValueError):
+    """Like the core's ParameterError: the message starts with the field, ``.field`` names it."""
+
+    def __init__(self, field: str, message: str):
+        super().__init__(f"{field}: {message}")
+        self.field = field
+
+
 class FakeSimulationError(RuntimeError):
     pass
 
@@ -55,7 +63,7 @@ class FakeSimulation:
 
     def __init__(self, params: dict, polygons=None):
         if params.get("dt", 1.0) <= 0:
-            raise ValueError(f"dt: must be a finite number > 0, got {params['dt']}")
+            raise FakeParameterError("dt", f"must be a finite number > 0, got {params['dt']}")
         self._p = dict(params)
         n = int(params["nx"]) * int(params["ny"])
         rng = np.random.default_rng(int(params["seed"]))
@@ -148,8 +156,9 @@ class FakeSimulation:
         i = np.arange(n - 1)
         intact = np.ones(n - 1, bool)
         intact[np.array(self._broken, dtype=int) % (n - 1)] = False
-        return {"i": i, "j": i + 1, "intact": intact, "side_length": np.ones(n - 1),
-                "x": self._pos[:-1, 0] + 0.5, "y": self._pos[:-1, 1]}
+        x, y = self._pos[:-1, 0] + 0.5, self._pos[:-1, 1]
+        side = np.c_[x, y - 0.5, x, y + 0.5]  # the unit side between neighbours along x
+        return {"i": i, "j": i + 1, "intact": intact, "side_length": np.ones(n - 1), "x": x, "y": y, "side": side}
 
     def events(self):
         b = np.array(self._broken, dtype=np.int64)
@@ -193,7 +202,7 @@ def _fake_module() -> types.ModuleType:
     mod = types.ModuleType("hydrofrac._core")
     mod.Simulation = FakeSimulation
     mod.SimulationError = FakeSimulationError
-    mod.ParameterError = type("ParameterError", (ValueError,), {"field": ""})
+    mod.ParameterError = FakeParameterError
     mod.critical_dt = lambda params: 10 * params["dt"]
     return mod
 

@@ -1,4 +1,4 @@
-"""Regression tests of defects found by a try-out (one test or more per defect)."""
+"""Regression tests of defects, one or more per defect: what a user did, and what must happen instead."""
 from __future__ import annotations
 
 import os

@@ -153,17 +153,9 @@ def _prop(name: str, doc: str) -> property:
     return property(get, doc=doc)
 
 
-def _broken_sides(beams: dict, keep: np.ndarray, positions: np.ndarray) -> np.ndarray:
-    """(B, 4) segments of the selected beams' sides: the core's ``side`` when it gives one,
-    else the side length through the beam's midpoint, normal to the line of centres."""
-    if "side" in beams:
-        return np.asarray(beams["side"], dtype=float).reshape(-1, 4)[keep]
-    i, j = np.asarray(beams["i"])[keep], np.asarray(beams["j"])[keep]
-    d = positions[j, :2] - positions[i, :2]
-    tangent = np.c_[-d[:, 1], d[:, 0]] / np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-300)[:, None]
-    mid = np.c_[np.asarray(beams["x"])[keep], np.asarray(beams["y"])[keep]]
-    half = 0.5 * np.asarray(beams["side_length"])[keep][:, None] * tangent
-    return np.c_[mid - half, mid + half].reshape(-1, 4)
+def _broken_sides(beams: dict, keep: np.ndarray) -> np.ndarray:
+    """(B, 4) segments x0, y0, x1, y1 of the selected beams' sides."""
+    return np.asarray(beams["side"], dtype=float).reshape(-1, 4)[keep]
 
 
 class Simulation:
@@ -323,7 +315,7 @@ class Simulation:
         return Snapshot(t=float(s.time), polygons=[np.asarray(p) for p in s.polygons()],
                         boundary=np.asarray(s.fracture_boundary()).reshape(-1, 2),
                         wet_sides=np.asarray(s.wet_sides()).reshape(-1, 4),
-                        broken=_broken_sides(beams, keep, np.asarray(s.positions)),
+                        broken=_broken_sides(beams, keep),
                         pore_pressure=field_, pore_extent=extent,
                         polygon_ids=ids, broken_count=count[ids])
 
