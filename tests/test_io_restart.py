@@ -134,6 +134,32 @@ def test_ctrl_c_writes_a_checkpoint_and_carries_the_partial_result(fake_core, tm
     assert len(load_result(tmp_path).history) == 21
 
 
+def test_a_ctrl_c_swallowed_by_a_callback_still_stops_the_run(fake_core, tmp_path, monkeypatch):
+    """Python's KeyboardInterrupt is lost when the SIGINT handler runs inside a weakref
+    callback ("Exception ignored in ..."): the run loop remembers the signal and stops anyway."""
+    import signal
+
+    from conftest import FakeSimulation
+
+    step = FakeSimulation.step
+
+    def step_with_a_lost_interrupt(self, n, until=None):
+        done = step(self, n, until)
+        if self._steps >= 120 and not getattr(self, "_signalled", False):
+            self._signalled = True
+            try:  # what the interpreter does when the handler runs in a GC callback
+                signal.getsignal(signal.SIGINT)(signal.SIGINT, None)
+            except KeyboardInterrupt:
+                pass
+        return done
+
+    monkeypatch.setattr(FakeSimulation, "step", step_with_a_lost_interrupt)
+    with pytest.raises(hf.RunInterrupted) as info:
+        hf.Simulation(_cfg()).run(out_dir=tmp_path)
+    assert info.value.checkpoint.is_file() and len(info.value.result.history) < 21
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # restored
+
+
 def test_divergence_keeps_the_last_good_checkpoint(fake_core, tmp_path):
     fake_core["fail_at"] = 150  # checkpoints every 0.1 s: the one at t = 0.1 (step 103) is good
     with pytest.raises(RuntimeError, match=r"diverged at step 150.*last good checkpoint: .*checkpoint\.h5") as info:

@@ -484,6 +484,7 @@ class _RunLoop:
             self.history = HistoryFile(self.out_dir / "history.csv", st.rows)
         error_type = getattr(core_module(), "SimulationError", RuntimeError)
         start = _wall.perf_counter()
+        ctrl_c = _CtrlC()
         try:
             while True:
                 self._handle_due()
@@ -491,6 +492,7 @@ class _RunLoop:
                     break
                 steps, target = self._next_target()
                 core.step(steps, until=target)
+                ctrl_c.check()
                 st.wall_time += _wall.perf_counter() - start
                 start = _wall.perf_counter()
                 if self.bar:
@@ -515,6 +517,7 @@ class _RunLoop:
             new.checkpoint = ck if ck is not None and ck.is_file() else None  # type: ignore[attr-defined]
             raise new from err
         finally:
+            ctrl_c.restore()
             if self.bar:
                 self.bar.close()
             if self.history is not None:
@@ -526,6 +529,38 @@ class _RunLoop:
         if self.out_dir is not None:
             result.save(self.out_dir)
         return result
+
+
+class _CtrlC:
+    """Remembers a Ctrl-C (SIGINT) while the run loop runs. Python raises KeyboardInterrupt
+    wherever the main thread is when its handler runs; inside a garbage-collection callback
+    (a weakref's) the exception is printed as "ignored" and lost, and the run would go on. The
+    flag makes the loop raise it at the next chunk. Only from the main thread, and only while
+    SIGINT has Python's default handler (an embedding application's own handler is left alone)."""
+
+    def __init__(self) -> None:
+        import signal
+        import threading
+
+        self.seen, self.previous = False, None
+        if threading.current_thread() is threading.main_thread() and \
+                signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+            self.previous = signal.signal(signal.SIGINT, self._handler)
+
+    def _handler(self, signum: int, frame: Any) -> None:
+        self.seen = True
+        raise KeyboardInterrupt
+
+    def check(self) -> None:
+        if self.seen:
+            raise KeyboardInterrupt
+
+    def restore(self) -> None:
+        if self.previous is not None:
+            import signal
+
+            signal.signal(signal.SIGINT, self.previous)
+            self.previous = None
 
 
 def _bar_width() -> int:
