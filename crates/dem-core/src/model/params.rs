@@ -122,7 +122,8 @@ pub enum Loading {
     /// One step of `dt` advances the fluid time by `dt` (the paper).
     Dynamic,
     /// While the rock is at rest, one step advances the fluid time by up to
-    /// `quasi_static_max_speedup * dt`; any break or imbalance drops it back to `dt`.
+    /// `quasi_static_max_speedup * dt`; any break, or an imbalance (weighted by how near the
+    /// most strained beam is to its threshold) above the tolerance, drops it back to `dt`.
     QuasiStatic,
 }
 

@@ -115,11 +115,13 @@ pub const PARAM_SPEC: &[ParamSpec] = &[
     spec!(loading, "-", Domain::Choice(&["dynamic", "quasi_static"]),
         "Fluid clock: dynamic (one step of dt advances the fluid time by dt, the paper) or quasi_static (while \
          the rock is at rest a step advances the fluid time by up to quasi_static_max_speedup dt; any break or \
-         imbalance drops back to dt; docs/MODEL.md)"),
+         imbalance, weighted by how near the most strained beam is to its threshold, drops back to dt; \
+         docs/MODEL.md)"),
     spec!(quasi_static_max_speedup, "dt", Domain::Integer { min: 1, max: 1_000_000 }, "Largest fluid-time step of the quasi-static loading"),
     spec!(quasi_static_force_tolerance, "-", POSITIVE,
-        "The rock is at rest while every net polygon force is below this fraction of the load scale (pressure \
-         or stress x mean polygon size x h)"),
+        "The rock is at rest while every net polygon force, times the criticality (largest strain over \
+         threshold, at least 0.1), is below this fraction of the load scale (pressure or stress x mean polygon \
+         size x h)"),
     spec!(quasi_static_quiet_steps, "steps", Domain::Integer { min: 0, max: i64::MAX as u64 }, "Steps without a break before the fluid clock may speed up"),
 ];
 
