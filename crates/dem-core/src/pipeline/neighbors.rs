@@ -14,6 +14,9 @@ const MIN_PARALLEL_CHECK: usize = 2048;
 #[derive(Clone, Debug, Default)]
 pub struct NeighborList {
     pub skin: f64,
+    /// Which build of the list this is: unique over the process (0 = never built), so a force
+    /// stage re-declares its items only when the pairs changed.
+    pub generation: u64,
     /// Candidate pairs (i < j), sorted.
     pub pairs: Vec<(usize, usize)>,
     /// Reference chord length of each pair for the energy-conserving overlap law: the shared
@@ -57,6 +60,8 @@ impl NeighborList {
         self.reference_position.clone_from(&bodies.position);
         self.reference_angle.clone_from(&bodies.angle);
         self.reference_border = borders.displacement;
+        static BUILDS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
+        self.generation = BUILDS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         self.pairs.clear();
         let active: Vec<usize> = (0..n).filter(|&i| bodies.active[i]).collect();
         if !active.is_empty() {

@@ -406,8 +406,6 @@ pub(super) fn finish_overlap(o: Vec2, area: f64, centroid: Vec2, cross: &[Vec2],
     Some(Overlap { area, centroid, contact_point: centroid, normal, chord: None })
 }
 
-
-
 #[cfg(test)]
 pub(crate) mod reference;
 #[cfg(test)]

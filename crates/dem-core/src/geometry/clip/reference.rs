@@ -1,7 +1,7 @@
 //! The clip as it was before the cost work (zero-filled buffers, no early-out, passes in the
 //! order of b's sides), kept to check the optimised [`super::overlap`] against it.
 #![allow(dead_code)]
-use super::{Overlap, MAX_VERTICES};
+use super::{bbox, Overlap, MAX_VERTICES};
 use crate::geometry::Vec2;
 
 /// Capacity of the clip buffers: a convex clip has at most `n_a + n_b` vertices.
@@ -28,31 +28,6 @@ impl Buf {
             self.on_b[self.n] = on_b;
             self.n += 1;
         }
-    }
-}
-
-#[inline]
-fn bbox(p: &[Vec2]) -> (Vec2, Vec2) {
-    let mut lo = p[0];
-    let mut hi = p[0];
-    for q in &p[1..] {
-        lo.x = lo.x.min(q.x);
-        lo.y = lo.y.min(q.y);
-        hi.x = hi.x.max(q.x);
-        hi.y = hi.y.max(q.y);
-    }
-    (lo, hi)
-}
-
-/// Unit vector by a plain square root (`hypot` is several times slower; lengths here are far
-/// from overflow), zero stays zero.
-#[inline]
-fn unit(v: Vec2) -> Vec2 {
-    let n2 = v.norm2();
-    if n2 > 0.0 && n2.is_finite() {
-        v * (1.0 / n2.sqrt())
-    } else {
-        v.normalized()
     }
 }
 

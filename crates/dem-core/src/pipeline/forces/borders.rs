@@ -7,7 +7,11 @@ use crate::physics::contact::{contact_stiffness, overlap_repulsion};
 /// The border candidates of the neighbour list: one item per (border element, polygon near
 /// it), acting on the polygon. Also sets each border element's net inward force (its load at
 /// the current stress ramp minus the polygons' reaction), which the integrator moves it by.
-pub struct BorderElements;
+#[derive(Default)]
+pub struct BorderElements {
+    /// The neighbour-list build the items were declared from.
+    generation: u64,
+}
 
 impl ForceStage for BorderElements {
     fn name(&self) -> &'static str {
@@ -20,7 +24,10 @@ impl ForceStage for BorderElements {
 
     fn compute(&mut self, world: &mut ForceWorld<'_>, loads: &mut ItemLoads) -> f64 {
         let (bodies, params, candidates) = (world.bodies, world.params, &world.neighbors.border_candidates);
-        loads.declare((0..4).flat_map(|s| candidates[s].iter().map(|&(i, _)| [i, NO_BODY])));
+        if self.generation != world.neighbors.generation {
+            loads.declare((0..4).flat_map(|s| candidates[s].iter().map(|&(i, _)| [i, NO_BODY])));
+            self.generation = world.neighbors.generation;
+        }
         let borders = &mut *world.borders;
         let (mut energy, mut item) = (0.0, 0);
         for s in 0..4 {

@@ -204,7 +204,7 @@ impl ForceStages {
         Self::new(vec![
             Box::new(BeamForces),
             Box::new(OverlapContacts::default()),
-            Box::new(BorderElements),
+            Box::new(BorderElements::default()),
             Box::new(FluidPressure::default()),
         ])
     }

@@ -10,6 +10,8 @@ use crate::physics::contact::{contact_stiffness_of_curvature, overlap_repulsion}
 pub struct OverlapContacts {
     /// Overlap-energy estimate of each pair of the last evaluation (J).
     pair_energy: Vec<f64>,
+    /// The neighbour-list build the items were declared from.
+    generation: u64,
 }
 
 impl ForceStage for OverlapContacts {
@@ -23,8 +25,11 @@ impl ForceStage for OverlapContacts {
 
     fn compute(&mut self, world: &mut ForceWorld<'_>, loads: &mut ItemLoads) -> f64 {
         let (bodies, params, neighbors) = (world.bodies, world.params, world.neighbors);
-        loads.declare(neighbors.pairs.iter().map(|&(i, j)| [i, j]));
-        self.pair_energy.resize(loads.len(), 0.0);
+        if self.generation != neighbors.generation || loads.len() != neighbors.pairs.len() {
+            loads.declare(neighbors.pairs.iter().map(|&(i, j)| [i, j]));
+            self.pair_energy.resize(loads.len(), 0.0);
+            self.generation = neighbors.generation;
+        }
         loads
             .load
             .par_iter_mut()
