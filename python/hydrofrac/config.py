@@ -102,7 +102,8 @@ class Config(BaseModel):
     sigma_x: float = _core("sigma_x")
     sigma_y: float = _core("sigma_y")
     border_width: float = _core("border_width")
-    boundary: Literal["free", "walls"] = _core("boundary")
+    boundary: Literal["free", "walls", "elastic"] = _core("boundary")
+    far_field_shear_modulus: Optional[float] = _core("far_field_shear_modulus")
     stress_ramp_time: float = _core("stress_ramp_time")
     settle_tolerance: float = _core("settle_tolerance")
     settle_max_time: float = _core("settle_max_time")
@@ -202,8 +203,8 @@ TABLES: dict[str, tuple[str, ...]] = {
              "shear_modulus", "granular_modulus", "contact_law", "damping", "threshold_tensile",
              "threshold_shear", "threshold_angle", "threshold_distribution", "threshold_exponent",
              "threshold_weibull_modulus", "threshold_seed", "bond_rest_state"),
-    "stress": ("sigma_x", "sigma_y", "border_width", "boundary", "stress_ramp_time", "settle_tolerance",
-               "settle_max_time"),
+    "stress": ("sigma_x", "sigma_y", "border_width", "boundary", "far_field_shear_modulus",
+               "stress_ramp_time", "settle_tolerance", "settle_max_time"),
     "fluid": ("fluid_model", "p0", "injection_rate", "column_section", "fluid_density", "gravity",
               "hole"),
     "leakoff": ("leakoff", "permeability", "viscosity", "reservoir_pressure", "leakoff_spacing",

@@ -68,15 +68,7 @@ impl Model {
             }
         }
         beams.draw_threshold_factors(&params);
-        let borders = Borders::new(
-            tessellation.domain,
-            params.border_width,
-            [params.sigma_x, params.sigma_y],
-            params.density,
-            params.thickness,
-            params.young_modulus,
-            params.boundary == Boundary::Walls,
-        );
+        let borders = Borders::new(tessellation.domain, &params);
         Ok(Model { params, tessellation, bodies, beams, borders, topology })
     }
 }

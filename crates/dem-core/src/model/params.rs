@@ -98,6 +98,10 @@ pub enum Boundary {
     /// A closed box: the sides without stress get a border element held in place (the far-field
     /// rock), so the fluid and the rock stay inside the 120 m box of the paper's border elements.
     Walls,
+    /// Every side gets a border element held by a spring that stands for the unbounded rock
+    /// outside the domain (Lamé's plane with a hole of the domain's area, docs/MODEL.md §6); a
+    /// side with stress carries it as well. Between free (no far field) and walls (a rigid one).
+    Elastic,
 }
 
 impl Boundary {
@@ -105,13 +109,15 @@ impl Boundary {
         match name {
             "free" => Ok(Boundary::Free),
             "walls" => Ok(Boundary::Walls),
-            other => Err(DemError::param("boundary", format!("must be free or walls; got {other:?}"))),
+            "elastic" => Ok(Boundary::Elastic),
+            other => Err(DemError::param("boundary", format!("must be free, walls or elastic; got {other:?}"))),
         }
     }
     pub fn name(self) -> &'static str {
         match self {
             Boundary::Free => "free",
             Boundary::Walls => "walls",
+            Boundary::Elastic => "elastic",
         }
     }
 }
@@ -254,6 +260,9 @@ pub struct Params {
     pub force_dt: bool,
     /// Neighbour-list skin (m); None = 5% of the mean cell size.
     pub neighbor_skin: Option<f64>,
+    /// Shear modulus of the rock outside the domain for `boundary = "elastic"` (Pa); `None`: that
+    /// of this lattice, `FAR_FIELD_SHEAR_PER_E` x E (docs/MODEL.md §6).
+    pub far_field_shear_modulus: Option<f64>,
     /// End time of the fluid phase (s); infinity for none.
     pub t_end: f64,
     pub stop_at_equilibrium: bool,
@@ -317,6 +326,7 @@ impl Default for Params {
             dt: 1e-4,
             force_dt: false,
             neighbor_skin: None,
+            far_field_shear_modulus: None,
             t_end: f64::INFINITY,
             stop_at_equilibrium: false,
             equilibrium_window: 60.0,

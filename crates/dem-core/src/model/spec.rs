@@ -80,9 +80,12 @@ pub const PARAM_SPEC: &[ParamSpec] = &[
     spec!(sigma_x, "Pa", NON_NEGATIVE, "Stress on the border elements normal to x, compressive positive"),
     spec!(sigma_y, "Pa", NON_NEGATIVE, "Stress on the border elements normal to y, compressive positive"),
     spec!(border_width, "m", POSITIVE, "Width of the border elements"),
-    spec!(boundary, "-", Domain::Choice(&["free", "walls"]),
-        "What closes the sides without stress: free (free surfaces, the fluid escapes there) or walls (a \
-         closed box: a border element held in place, the far-field rock)"),
+    spec!(boundary, "-", Domain::Choice(&["free", "walls", "elastic"]),
+        "What closes the sides: free (sides without stress are free surfaces, the fluid escapes there), walls \
+         (a closed box: a border element held in place on the sides without stress, a rigid far field) or \
+         elastic (every side's element on a spring, the unbounded rock outside the domain)"),
+    spec!(far_field_shear_modulus, "Pa", POSITIVE, optional,
+        "Shear modulus of the rock outside the domain for boundary = elastic; none = this lattice's, 0.48 E (measured, docs/MODEL.md §6)"),
     spec!(stress_ramp_time, "s", NON_NEGATIVE, "Time over which the border stress ramps up from zero"),
     spec!(settle_tolerance, "-", POSITIVE, "Settling ends when kinetic < this x elastic energy"),
     spec!(settle_max_time, "s", NON_NEGATIVE, "Settling ends at the latest after this long"),

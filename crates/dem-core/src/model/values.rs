@@ -82,6 +82,8 @@ impl Params {
             ("hole", v) => return Err(DemError::param(name, format!("must be [x, y] or None, got {v:?}"))),
             ("neighbor_skin", Value::Null) => self.neighbor_skin = None,
             ("neighbor_skin", v) => self.neighbor_skin = Some(v.float(name)?),
+            ("far_field_shear_modulus", Value::Null) => self.far_field_shear_modulus = None,
+            ("far_field_shear_modulus", v) => self.far_field_shear_modulus = Some(v.float(name)?),
             _ => return Err(DemError::param(name, "unknown parameter")),
         }
         Ok(())
@@ -106,6 +108,7 @@ impl Params {
         out.push(("fluid_model", Value::Str(self.fluid_model.name().to_string())));
         out.push(("hole", self.hole.map_or(Value::Null, Value::Point)));
         out.push(("neighbor_skin", self.neighbor_skin.map_or(Value::Null, Value::Float)));
+        out.push(("far_field_shear_modulus", self.far_field_shear_modulus.map_or(Value::Null, Value::Float)));
         out
     }
 }

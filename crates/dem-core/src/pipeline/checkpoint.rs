@@ -99,8 +99,18 @@ impl Simulation {
 /// Runs `read` on the payload of the next section, which must be `tag`, and checks that it
 /// read all of it.
 fn section<T>(file: &mut Reader, tag: &[u8; 8], version: u64, read: impl FnOnce(&mut Reader) -> Result<T>) -> Result<T> {
-    let (_, mut payload) = file.section(tag, 1..=version)?;
-    let out = read(&mut payload)?;
+    versioned_section(file, tag, version, |r, _| read(r))
+}
+
+/// As [`section`], for an owner that reads its older versions too: `read` gets the version.
+fn versioned_section<T>(
+    file: &mut Reader,
+    tag: &[u8; 8],
+    version: u64,
+    read: impl FnOnce(&mut Reader, u64) -> Result<T>,
+) -> Result<T> {
+    let (found, mut payload) = file.section(tag, 1..=version)?;
+    let out = read(&mut payload, found)?;
     payload.finish(&String::from_utf8_lossy(tag).trim_end_matches('\0').to_string())?;
     Ok(out)
 }
@@ -116,7 +126,7 @@ fn restore_sections(file: &mut Reader) -> Result<Simulation> {
         m.beams.read_state(r)?;
         m.beams.read_rest_state(r, &m.params)
     })?;
-    section(file, Borders::SECTION, Borders::SECTION_VERSION, |r| m.borders.read_state(r))?;
+    versioned_section(file, Borders::SECTION, Borders::SECTION_VERSION, |r, v| m.borders.read_state(r, v))?;
     sim.region = section(file, FluidRegion::SECTION, FluidRegion::SECTION_VERSION, |r| {
         FluidRegion::read_checkpoint(r, &m.topology, &m.bodies)
     })?;
@@ -138,7 +148,7 @@ fn restore_flat(r: &mut Reader, with_clock: bool) -> Result<Simulation> {
     let m = &mut sim.model;
     m.bodies.read_state(r, m.tessellation.domain)?;
     m.beams.read_state(r)?;
-    m.borders.read_state(r)?;
+    m.borders.read_state(r, 1)?;
     sim.region = FluidRegion::read_checkpoint(r, &m.topology, &m.bodies)?;
     sim.state.read_main(r, m.beams.len())?;
     let skin = r.f64()?;

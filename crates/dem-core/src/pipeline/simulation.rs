@@ -387,7 +387,10 @@ impl Simulation {
         let mut ratio = worst / force_scale;
         for s in 0..4 {
             if br.active[s] && !br.fixed[s] {
-                ratio = ratio.max(br.force[s].abs() / br.load(s, 1.0, p.thickness));
+                // An element without stress (on the elastic far field) carries only what the
+                // rock pushes: held to the polygons' scale.
+                let load = if br.stress[s] > 0.0 { br.load(s, 1.0, p.thickness) } else { force_scale };
+                ratio = ratio.max(br.force[s].abs() / load);
             }
         }
         ratio
@@ -410,8 +413,13 @@ impl Simulation {
         let kinetic = self.model.bodies.kinetic_energy();
         let elastic = self.state.beam_energy + self.state.contact_energy;
         let br = &self.model.borders;
-        let balanced = (0..4)
-            .all(|s| !br.active[s] || br.fixed[s] || br.force[s].abs() <= SETTLE_FORCE_TOLERANCE * br.load(s, 1.0, p.thickness));
+        // An element without stress carries nothing while settling (its far field acts from t = 0).
+        let balanced = (0..4).all(|s| {
+            !br.active[s]
+                || br.fixed[s]
+                || br.stress[s] == 0.0
+                || br.force[s].abs() <= SETTLE_FORCE_TOLERANCE * br.load(s, 1.0, p.thickness)
+        });
         (balanced && kinetic <= p.settle_tolerance * elastic) || t >= p.stress_ramp_time + p.settle_max_time
     }
 
@@ -420,6 +428,7 @@ impl Simulation {
         let cemented_now = self.state.phase == Phase::Settling && self.model.params.bond_rest_state == BondRestState::Settled;
         self.state.phase = Phase::Running;
         let m = &mut self.model;
+        m.borders.engage_far_field();
         if cemented_now {
             // The bonds form in the settled packing: stress-free now, the tectonic load stays in
             // the contacts (docs/MODEL.md §2a).

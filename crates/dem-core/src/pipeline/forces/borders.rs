@@ -6,7 +6,8 @@ use crate::physics::contact::{contact_stiffness, overlap_repulsion};
 
 /// The border candidates of the neighbour list: one item per (border element, polygon near
 /// it), acting on the polygon. Also sets each border element's net inward force (its load at
-/// the current stress ramp minus the polygons' reaction), which the integrator moves it by.
+/// the current stress ramp minus the polygons' reaction, plus the far field's push), which the
+/// integrator moves it by.
 #[derive(Default)]
 pub struct BorderElements {
     /// The neighbour-list build the items were declared from.
@@ -62,7 +63,9 @@ impl ForceStage for BorderElements {
                 item += 1;
             }
             if borders.active[s] {
-                borders.force[s] = borders.load(s, world.stress_ramp, params.thickness) + reaction;
+                let (far_field, far_field_energy) = borders.far_field_force(s);
+                energy += far_field_energy;
+                borders.force[s] = borders.load(s, world.stress_ramp, params.thickness) + reaction + far_field;
             }
         }
         energy
