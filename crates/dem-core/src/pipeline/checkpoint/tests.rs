@@ -68,7 +68,8 @@ fn assemble(sections: &[([u8; 8], u64, Vec<u8>)]) -> Vec<u8> {
 #[test]
 fn the_checkpoint_is_one_section_per_owner_in_order() {
     let tags: Vec<[u8; 8]> = sections(&stressed(true).checkpoint()).into_iter().map(|(t, v, _)| {
-        assert_eq!(v, 1);
+        // The border elements' section is at version 2 (the far field); the others at 1.
+        assert_eq!(v, if &t == Borders::SECTION { Borders::SECTION_VERSION } else { 1 });
         t
     }).collect();
     let expected = [Params::SECTION, Tessellation::SECTION, Bodies::SECTION, Beams::SECTION, Borders::SECTION,
