@@ -95,3 +95,17 @@ def test_fracture_runs_normal_to_the_least_stress_and_the_swap_swaps_it():
     along_y = _fluid_extent_ratio(34.5e6, 103.5e6)
     assert along_x > 1.5, along_x
     assert along_y < 1 / 1.5, along_y
+
+
+def test_fig7_cal_arrests_inside_its_elastic_far_field():
+    """The bundled fig7-cal (30x30 in the elastic far field, docs/CALIBRATION.md): the crack
+    started at 47 MPa grows in steps and arrests inside the domain — the equilibrium rule fires,
+    not breakthrough — at a pressure far below the onset (measured: 20.3 MPa for seed 1; free
+    sides break through, walls arrest it at 23.5-36.4 MPa)."""
+    sim = hf.Simulation(hf.scenario("fig7-cal").replace(seed=1, record_every=0.05))
+    res = sim.run(snapshot_every=None, checkpoint_every=None)
+    assert res.stop_reason == "equilibrium"
+    assert sim.n_broken >= 30
+    assert 10e6 < sim.pressure < 25e6
+    jumps = np.flatnonzero(np.diff(res.history["n_broken"].to_numpy()) > 0)
+    assert len(jumps) >= 5
