@@ -170,12 +170,14 @@ _DET_SCRIPT = textwrap.dedent("""
     import hydrofrac as hf
     out = sys.argv[1]
     cfg = hf.Config().replace(nx=30, ny=30, fluid_model="column", p0=60e6, threshold_tensile=1e-3,
-                              threshold_shear=1e-3, threshold_angle=1e-3, stop_at_breakthrough=False)
+                              threshold_shear=1e-3, threshold_angle=1e-3, stop_at_breakthrough=False,
+                              boundary="elastic")
     sim = hf.Simulation(cfg).core
     done = sim.step(1500)
     ev = sim.events()
     np.save(out + "_pos.npy", sim.positions)
     np.save(out + "_vel.npy", sim.velocities)
+    np.save(out + "_borders.npy", sim.border_state())
     for key in ("time", "step", "beam", "i", "j", "x", "y", "energy"):
         np.save(out + f"_ev_{key}.npy", np.asarray(ev[key]))
     np.save(out + "_ev_mode.npy", np.asarray(ev["mode"], dtype=str))
