@@ -3,6 +3,7 @@ divergence handling. The run-loop tests use the fake core of conftest.py; the id
 tests at the end use the compiled core (skipped until it is built)."""
 from __future__ import annotations
 
+import sys
 import os
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -136,28 +137,40 @@ def test_ctrl_c_writes_a_checkpoint_and_carries_the_partial_result(fake_core, tm
 
 def test_a_ctrl_c_swallowed_by_a_callback_still_stops_the_run(fake_core, tmp_path, monkeypatch):
     """Python's KeyboardInterrupt is lost when the SIGINT handler runs inside a weakref
-    callback ("Exception ignored in ..."): the run loop remembers the signal and stops anyway."""
+    callback ("Exception ignored in ..."): the run loop remembers the signal and stops anyway,
+    and the lost exception's report is not printed (the user sees the one-line message only)."""
     import signal
+    import weakref
 
     from conftest import FakeSimulation
 
     step = FakeSimulation.step
 
+    class Garbage:
+        pass
+
+    refs = []
+
     def step_with_a_lost_interrupt(self, n, until=None):
         done = step(self, n, until)
         if self._steps >= 120 and not getattr(self, "_signalled", False):
             self._signalled = True
-            try:  # what the interpreter does when the handler runs in a GC callback
-                signal.getsignal(signal.SIGINT)(signal.SIGINT, None)
-            except KeyboardInterrupt:
-                pass
+            # What the interpreter does when the handler runs in a GC callback: the raise inside
+            # the weakref's callback goes to sys.unraisablehook, not to the run loop.
+            garbage = Garbage()
+            refs.append(weakref.ref(garbage, lambda _: signal.getsignal(signal.SIGINT)(signal.SIGINT, None)))
+            del garbage
         return done
 
     monkeypatch.setattr(FakeSimulation, "step", step_with_a_lost_interrupt)
+    reported = []  # what would be printed as "Exception ignored in ..."
+    monkeypatch.setattr(sys, "unraisablehook", reported.append)
     with pytest.raises(hf.RunInterrupted) as info:
         hf.Simulation(_cfg()).run(out_dir=tmp_path)
     assert info.value.checkpoint.is_file() and len(info.value.result.history) < 21
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # restored
+    assert sys.unraisablehook == reported.append  # restored
+    assert refs and not reported
 
 
 def test_divergence_keeps_the_last_good_checkpoint(fake_core, tmp_path):

@@ -6,6 +6,7 @@ CLI can set ``RAYON_NUM_THREADS`` before it loads.
 from __future__ import annotations
 
 import math
+import sys
 import os
 import time as _wall
 from dataclasses import dataclass, field
@@ -535,17 +536,27 @@ class _CtrlC:
     """Remembers a Ctrl-C (SIGINT) while the run loop runs. Python raises KeyboardInterrupt
     wherever the main thread is when its handler runs; inside a garbage-collection callback
     (a weakref's) the exception is printed as "ignored" and lost, and the run would go on. The
-    flag makes the loop raise it at the next chunk. Only from the main thread, and only while
-    SIGINT has Python's default handler (an embedding application's own handler is left alone)."""
+    flag makes the loop raise it at the next chunk, and the "Exception ignored" report of that
+    lost KeyboardInterrupt is not printed (``sys.unraisablehook``), so the user sees the one-line
+    message only. Only from the main thread, and only while SIGINT has Python's default handler
+    (an embedding application's own handler is left alone)."""
 
     def __init__(self) -> None:
         import signal
         import threading
 
-        self.seen, self.previous = False, None
+        self.seen, self.previous, self.previous_hook = False, None, None
         if threading.current_thread() is threading.main_thread() and \
                 signal.getsignal(signal.SIGINT) is signal.default_int_handler:
             self.previous = signal.signal(signal.SIGINT, self._handler)
+            self.previous_hook = sys.unraisablehook
+            sys.unraisablehook = self._unraisable
+
+    def _unraisable(self, info: Any) -> None:
+        if self.seen and isinstance(info.exc_value, KeyboardInterrupt):
+            return  # remembered in self.seen; raised at the next chunk
+        assert self.previous_hook is not None
+        self.previous_hook(info)
 
     def _handler(self, signum: int, frame: Any) -> None:
         self.seen = True
@@ -561,6 +572,9 @@ class _CtrlC:
 
             signal.signal(signal.SIGINT, self.previous)
             self.previous = None
+        if self.previous_hook is not None:
+            sys.unraisablehook = self.previous_hook
+            self.previous_hook = None
 
 
 def _bar_width() -> int:
