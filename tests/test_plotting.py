@@ -78,7 +78,7 @@ def result():
 
 
 @pytest.mark.parametrize("name", ["fracture_map", "fracture_alone", "histories", "pore_pressure_map",
-                                  "injection_pressure", "leakoff_panels"])
+                                  "injection_pressure", "leakoff_panels", "growth"])
 def test_figure_functions_return_figures(result, name, tmp_path):
     fig = getattr(plotting, name)(result)
     assert isinstance(fig, Figure)
@@ -102,6 +102,19 @@ def test_box_counting_plot(tmp_path):
     assert f"{fit.dimension:.3f}" in fig.axes[0].get_legend().get_texts()[1].get_text()
     fig.savefig(tmp_path / "bc.png")
     assert_png(tmp_path / "bc.png")
+
+
+def test_growth_window_spans_the_breaking():
+    """The window ends a third of the breaking span after the last break, and at least 10 %
+    past it; without breaks it is the whole history."""
+    res = make_result(fluid_model="column")  # breaks at 861-1000 s of a 2600 s history
+    assert plotting.growth_window(res) == pytest.approx((0.0, 1100.0))  # 10 % > 139 s / 3
+    line = plotting.growth(res).axes[0].get_lines()[0]
+    assert line.get_xdata().max() <= 1100.0
+    res.events = res.events.assign(time=[100.0, 400.0, 1000.0])
+    assert plotting.growth_window(res) == pytest.approx((0.0, 1300.0))  # 900 s / 3 > 10 %
+    res.events = res.events.iloc[:0]
+    assert plotting.growth_window(res) == (0.0, 2600.0)
 
 
 def test_injection_pressure_marks_the_stages(result):
@@ -138,6 +151,7 @@ def test_plot_run_skips_what_lacks_data(tmp_path):
     res = make_result(fluid_model="column", pore=False)
     names = {p.name for p in plotting.plot_run(res, tmp_path / "a")}
     assert "pore_pressure.png" not in names and "injection_pressure.png" not in names
+    assert "growth.png" in names
     assert "leakoff.png" not in names and "fracture_map.png" in names
     names = {p.name for p in plotting.plot_run(make_result(snapshots=False), tmp_path / "b")}
     assert names == {"histories.png", "injection_pressure.png", "leakoff.png"}

@@ -23,7 +23,7 @@ from matplotlib.patches import Patch, Polygon
 from . import analysis
 
 __all__ = ["fracture_map", "fracture_alone", "histories", "pore_pressure_map",
-           "injection_pressure", "leakoff_panels", "box_counting_plot", "fracture_gif",
+           "injection_pressure", "leakoff_panels", "growth", "growth_window", "box_counting_plot", "fracture_gif",
            "plot_run", "DPI"]
 
 DPI = 150
@@ -200,6 +200,43 @@ def histories(res) -> Figure:
     axes[-1].set_xlabel("t (s)")
     label = _run_label(res)
     axes[0].set_title("Fluid pressure, fracture area and perimeter" + (f"\n{label}" if label else ""))
+    return fig
+
+
+def growth_window(res) -> tuple[float, float]:
+    """[0, t] around the breaking of a run: to the last break plus a third of the time from the
+    first break (at least 10 % past it), within the recorded history; the whole history without
+    breaks. A column-law run breaks within seconds and then waits out the equilibrium window,
+    which squeezes the steps of Fig. 7 into the first few percent of the history's time axis."""
+    history = analysis.fluid_history(res)
+    t_end = float(history["t"].max())
+    events = _get(res, "events")
+    times = np.asarray(events["time"], dtype=float) if events is not None and len(events) else np.zeros(0)
+    times = times[times > 0]
+    if not len(times):
+        return 0.0, t_end
+    last = float(times.max())
+    return 0.0, min(t_end, max(last + (last - float(times.min())) / 3, 1.1 * last))
+
+
+def growth(res) -> Figure:
+    """Fig. 7 as the paper draws it, on the growth window (:func:`growth_window`): the fluid
+    pressure (MPa) falling in steps and the broken beams (count) rising in jumps."""
+    history = analysis.fluid_history(res)
+    start, stop = growth_window(res)
+    window = history[(history["t"] >= start) & (history["t"] <= stop)]
+    fig, axes = _new_figure(2, figsize=(6.4, 5.6), sharex=True)
+    t = window["t"].to_numpy(dtype=float)
+    axes[0].plot(t, window["p"].to_numpy(dtype=float) * 1e-6, color="C0", lw=1.2)
+    axes[0].set_ylabel("pressure (MPa)")
+    axes[1].step(t, window["n_broken"].to_numpy(dtype=float), where="post", color="C3", lw=1.2)
+    axes[1].set_ylabel("broken beams (count)")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+        ax.ticklabel_format(axis="y", style="plain", useOffset=False)
+    axes[-1].set_xlabel("t (s)")
+    label = _run_label(res)
+    axes[0].set_title("Growth: pressure and broken beams" + (f"\n{label}" if label else ""))
     return fig
 
 
@@ -382,7 +419,8 @@ def _save(fig: Figure, path: Path) -> Path:
 def plot_run(run, out_dir: Optional[Union[str, os.PathLike]] = None) -> list[Path]:
     """Write every figure the data supports as PNG (dpi 150) plus ``fracture.gif``.
 
-    ``run`` is a Result-like object or a run directory (loaded with
+    ``growth.png`` (pressure and broken beams over the breaking, :func:`growth`) is written
+    for runs with breaks that are not injection runs. ``run`` is a Result-like object or a run directory (loaded with
     ``hydrofrac.load_result``); ``out_dir`` defaults to the run directory and is required for
     an object. The pore-pressure map is skipped without pore data, the injection pressure and
     leak-off panels when the run is not an injection run, snapshot figures without snapshots,
@@ -402,6 +440,9 @@ def plot_run(run, out_dir: Optional[Union[str, os.PathLike]] = None) -> list[Pat
     jobs: list[tuple[str, Callable[[], Figure]]] = []
     if history is not None and len(history):
         jobs.append(("histories.png", lambda: histories(res)))
+        events = _get(res, "events")
+        if not _is_injection(res) and events is not None and len(events) and "n_broken" in history:
+            jobs.append(("growth.png", lambda: growth(res)))
         if _is_injection(res):
             jobs.append(("injection_pressure.png", lambda: injection_pressure(res)))
             jobs.append(("leakoff.png", lambda: leakoff_panels(res)))
