@@ -100,6 +100,8 @@ BAD_TOML = {
     "negative modulus": ("young_modulus = -1.0\n", r"^young_modulus: .*greater than 0.*allowed: finite number > 0"),
     "dt nan": ("dt = nan\n", r"^dt: .*finite"),
     "fluid_model typo": ('fluid_model = "colum"\n', r"^fluid_model: .*allowed: one of 'none'"),
+    "loading typo": ('loading = "quasistatic"\n', r"^loading: .*allowed: one of 'dynamic', 'quasi_static'\)$"),
+    "boundary typo": ('boundary = "wall"\n', r"^boundary: .*allowed: one of 'free', 'walls', 'elastic'\)$"),
     "nx zero": ("nx = 0\n", r"^nx: .*>= 2"),
     "nx one": ("nx = 1\nny = 1\n", r"^nx: .*>= 2"),
     "threshold above one": ("threshold_tensile = 2.0\n", r"^threshold_tensile: .*<= 1"),

@@ -11,6 +11,7 @@ import difflib
 import math
 import os
 import sys
+import typing
 from pathlib import Path
 from typing import Any, Literal, Optional, Union
 
@@ -234,10 +235,9 @@ def _allowed(name: str) -> str:
     info = Config.model_fields.get(name)
     if info is None:
         return ""
-    if name == "fluid_model":
-        return "one of 'none', 'constant', 'column', 'injection'"
-    if name == "contact_law":
-        return "one of 'energy_conserving', 'paper'"
+    choices = typing.get_args(info.annotation) if typing.get_origin(info.annotation) is Literal else ()
+    if choices:
+        return "one of " + ", ".join(repr(c) for c in choices)
     if name == "hole":
         return "[x, y] pair of finite numbers, or omit for the domain centre"
     ann = info.annotation
