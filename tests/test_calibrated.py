@@ -83,14 +83,17 @@ def test_column_law_fracture_grows_in_steps_from_47_mpa():
 
 
 def _fluid_extent_ratio(sigma_x: float, sigma_y: float) -> float:
-    cfg = hf.scenario("fig8c-cal").replace(sigma_x=sigma_x, sigma_y=sigma_y, seed=1)
+    # At the paper's 25x25 (the bundled 35x35 takes ~2.5 min a run): the cracks reach the edge
+    # there, but their direction is already the stress's (docs/CALIBRATION.md).
+    cfg = hf.scenario("fig8c-cal").replace(sigma_x=sigma_x, sigma_y=sigma_y, seed=1, nx=25, ny=25)
     res = hf.Simulation(cfg).run(record_every=0.1, snapshot_every=None, checkpoint_every=None)
     return hf.analysis.anisotropy(res, source="fluid")
 
 
 def test_fracture_runs_normal_to_the_least_stress_and_the_swap_swaps_it():
-    """fig8c-cal (25x25, sigma_x = 3 sigma_y, bonds cemented under the stress): the fluid-filled
-    fracture is longer along x than along y; with the stresses swapped, along y."""
+    """fig8c-cal at 25x25 (sigma_x = 3 sigma_y, bonds cemented under the stress, elastic far
+    field): the fluid-filled fracture is longer along x than along y; with the stresses
+    swapped, along y."""
     along_x = _fluid_extent_ratio(103.5e6, 34.5e6)
     along_y = _fluid_extent_ratio(34.5e6, 103.5e6)
     assert along_x > 1.5, along_x
