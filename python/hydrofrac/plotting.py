@@ -183,24 +183,34 @@ def fracture_alone(res, snapshot: int = -1) -> Figure:
     return fig
 
 
-@_styled
-def histories(res) -> Figure:
-    """Fluid pressure (MPa), fracture area (m^2) and perimeter (m) against time (Figs. 7, 9)."""
-    history = analysis.fluid_history(res)
-    fig, axes = _new_figure(3, figsize=(6.4, 7.2), sharex=True)
+def _time_panels(res, history, panels, title: str, figsize) -> Figure:
+    """Stacked panels against t sharing the axis: ``panels`` are (column, scale, label, colour,
+    drawn as steps), the title gets the run's label."""
+    fig, axes = _new_figure(len(panels), figsize=figsize, sharex=True)
     t = history["t"].to_numpy(dtype=float)
-    for ax, (column, scale, label, color) in zip(axes, [
-            ("p", 1e-6, "pressure (MPa)", "C0"), ("area", 1.0, "area (m$^2$)", "C1"),
-            ("perimeter", 1.0, "perimeter (m)", "C2")]):
-        ax.plot(t, history[column].to_numpy(dtype=float) * scale, color=color, lw=1.2)
+    for ax, (column, scale, label, color, steps) in zip(axes, panels):
+        values = history[column].to_numpy(dtype=float) * scale
+        if steps:
+            ax.step(t, values, where="post", color=color, lw=1.2)
+        else:
+            ax.plot(t, values, color=color, lw=1.2)
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
         # Plain values: a nearly constant pressure would otherwise read "+1.034e2" offsets.
         ax.ticklabel_format(axis="y", style="plain", useOffset=False)
     axes[-1].set_xlabel("t (s)")
     label = _run_label(res)
-    axes[0].set_title("Fluid pressure, fracture area and perimeter" + (f"\n{label}" if label else ""))
+    axes[0].set_title(title + (f"\n{label}" if label else ""))
     return fig
+
+
+@_styled
+def histories(res) -> Figure:
+    """Fluid pressure (MPa), fracture area (m^2) and perimeter (m) against time (Figs. 7, 9)."""
+    return _time_panels(res, analysis.fluid_history(res), [
+        ("p", 1e-6, "pressure (MPa)", "C0", False), ("area", 1.0, "area (m$^2$)", "C1", False),
+        ("perimeter", 1.0, "perimeter (m)", "C2", False)],
+        "Fluid pressure, fracture area and perimeter", (6.4, 7.2))
 
 
 def growth_window(res) -> tuple[float, float]:
@@ -219,25 +229,16 @@ def growth_window(res) -> tuple[float, float]:
     return 0.0, min(t_end, max(last + (last - float(times.min())) / 3, 1.1 * last))
 
 
+@_styled
 def growth(res) -> Figure:
     """Fig. 7 as the paper draws it, on the growth window (:func:`growth_window`): the fluid
     pressure (MPa) falling in steps and the broken beams (count) rising in jumps."""
     history = analysis.fluid_history(res)
     start, stop = growth_window(res)
     window = history[(history["t"] >= start) & (history["t"] <= stop)]
-    fig, axes = _new_figure(2, figsize=(6.4, 5.6), sharex=True)
-    t = window["t"].to_numpy(dtype=float)
-    axes[0].plot(t, window["p"].to_numpy(dtype=float) * 1e-6, color="C0", lw=1.2)
-    axes[0].set_ylabel("pressure (MPa)")
-    axes[1].step(t, window["n_broken"].to_numpy(dtype=float), where="post", color="C3", lw=1.2)
-    axes[1].set_ylabel("broken beams (count)")
-    for ax in axes:
-        ax.grid(alpha=0.3)
-        ax.ticklabel_format(axis="y", style="plain", useOffset=False)
-    axes[-1].set_xlabel("t (s)")
-    label = _run_label(res)
-    axes[0].set_title("Growth: pressure and broken beams" + (f"\n{label}" if label else ""))
-    return fig
+    return _time_panels(res, window, [
+        ("p", 1e-6, "pressure (MPa)", "C0", False), ("n_broken", 1.0, "broken beams (count)", "C3", True)],
+        "Growth: pressure and broken beams", (6.4, 5.6))
 
 
 def _pore_snapshot(res, index: int):
