@@ -131,6 +131,19 @@ def test_leakoff_fit_legend_uses_t0_1600(result):
     assert any(text.get_text().startswith("fit n =") for text in ax.get_legend().get_texts())
 
 
+def test_leakoff_panel_says_when_the_late_volume_does_not_grow(result):
+    """A stiff rock's fracture volume can shrink after t0 (the pressure falls and nothing breaks):
+    the log-log panel then says so instead of drawing an empty frame."""
+    history = result.history.copy()
+    late = history["t"] >= 1600
+    history.loc[late, "V"] = history.loc[late, "V"].iloc[0] * np.exp(-(history.loc[late, "t"] - 1600) / 900)
+    shrinking = SimpleNamespace(**{**vars(result), "history": history})
+    ax = plotting.leakoff_panels(shrinking).axes[2]
+    notes = [text.get_text() for text in ax.texts]
+    assert any("does not grow" in note and "1600" in note for note in notes)
+    assert ax.get_legend() is None
+
+
 def test_fracture_gif(result, tmp_path):
     path = plotting.fracture_gif(result, tmp_path / "run.gif")
     assert path.read_bytes()[:6] in GIF_MAGIC

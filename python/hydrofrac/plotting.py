@@ -345,6 +345,11 @@ def leakoff_panels(res, t0: Optional[float] = None) -> Figure:
         pass
     if late.any():
         _plain_log_ticks(ax)
+    else:
+        # A log-log panel cannot show a volume that does not grow: say so instead of an empty frame.
+        ax.text(0.5, 0.5, f"V does not grow after t$_0$ = {t0:.4g} s\n(V$_0$ = {v0:.3g} m$^3$, "
+                f"final {volume[-1]:.3g} m$^3$): no power law", transform=ax.transAxes, ha="center",
+                va="center", color="0.3")
     ax.set_xlabel(f"t - t$_0$ (s), t$_0$ = {t0:.4g} s")
     ax.set_ylabel("V - V$_0$ (m$^3$)")
     ax.grid(alpha=0.3, which="both")
