@@ -163,14 +163,20 @@ def test_a_ctrl_c_swallowed_by_a_callback_still_stops_the_run(fake_core, tmp_pat
         return done
 
     monkeypatch.setattr(FakeSimulation, "step", step_with_a_lost_interrupt)
-    reported = []  # what would be printed as "Exception ignored in ..."
-    monkeypatch.setattr(sys, "unraisablehook", reported.append)
-    with pytest.raises(hf.RunInterrupted) as info:
-        hf.Simulation(_cfg()).run(out_dir=tmp_path)
-    assert info.value.checkpoint.is_file() and len(info.value.result.history) < 21
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # restored
-    assert sys.unraisablehook == reported.append  # restored
-    assert refs and not reported
+    # The run takes over SIGINT only from Python's default handler; start from it whatever an
+    # earlier test in this process left (seen once in the full suite, not reproduced alone).
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        reported = []  # what would be printed as "Exception ignored in ..."
+        monkeypatch.setattr(sys, "unraisablehook", reported.append)
+        with pytest.raises(hf.RunInterrupted) as info:
+            hf.Simulation(_cfg()).run(out_dir=tmp_path)
+        assert info.value.checkpoint.is_file() and len(info.value.result.history) < 21
+        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # restored
+        assert sys.unraisablehook == reported.append  # restored
+        assert refs and not reported
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def test_divergence_keeps_the_last_good_checkpoint(fake_core, tmp_path):
