@@ -15,12 +15,28 @@ ROCK_KEYS = ["young_modulus", "shear_modulus", "granular_modulus", "damping", "t
 
 
 def test_every_calibrated_scenario_uses_one_rock():
+    """One rock strength for every figure; one compliance for Figs. 4-9 and Table I's for Figs.
+    11-12, whose efficiency a compliant rock cannot have (docs/CALIBRATION.md "Figs. 11-12: a rock
+    that stores little")."""
     rocks = {name: {k: getattr(hf.scenario(name), k) for k in ROCK_KEYS} for name in CALIBRATED}
-    first = rocks[CALIBRATED[0]]
-    for name, rock in rocks.items():
-        assert rock == first, name
-    # The faithful scenarios keep Table I.
+    compliant = [name for name in CALIBRATED if name != "fig11-cal"]
+    first = rocks[compliant[0]]
+    for name in compliant:
+        assert rocks[name] == first, name
     table_i = hf.Config()
+    # The injection's rock: Table I's E, G and Y with the same strength E t in every mode, the
+    # same damping ratio (C ~ sqrt(E)) and everything else the same.
+    stiff = rocks["fig11-cal"]
+    for key in ["young_modulus", "shear_modulus", "granular_modulus"]:
+        assert stiff[key] == getattr(table_i, key), key
+    for mode in ["threshold_tensile", "threshold_shear", "threshold_angle"]:
+        assert stiff["young_modulus"] * stiff[mode] == pytest.approx(first["young_modulus"] * first[mode]), mode
+    assert stiff["damping"] / np.sqrt(stiff["young_modulus"]) == pytest.approx(
+        first["damping"] / np.sqrt(first["young_modulus"]), rel=1e-3)
+    same = [k for k in ROCK_KEYS if k not in ("young_modulus", "shear_modulus", "granular_modulus", "damping",
+                                              "threshold_tensile", "threshold_shear", "threshold_angle")]
+    assert {k: stiff[k] for k in same} == {k: first[k] for k in same}
+    # The faithful scenarios keep Table I.
     for name in ["fig4", "fig7", "fig8a", "fig8b", "fig8c", "fig9", "fig11"]:
         cfg = hf.scenario(name)
         assert (cfg.young_modulus, cfg.damping, cfg.threshold_tensile) == (
@@ -45,9 +61,9 @@ def _injection(loading: str) -> tuple[float, float, int, float, int]:
 def test_quasi_static_reproduces_the_dynamic_injection():
     """The quasi-static loading against the dynamic reference on the same rock and injection:
     breakdown time and peak pressure within 3 %, final fracture area and broken beams within
-    10 % (measured with the criticality-weighted clock, docs/MODEL.md §11: here +0.4 %, +0.7 %,
-    22 vs 22 beams, -0.01 %; at 12x12 and the paper's rate x 2, +0.6 %, +1.2 %, 30 vs 30, -0.2 %;
-    docs/PERFORMANCE.md)."""
+    10 % (measured on this rock, fig11-cal's, with its tolerance 2e-3: +0.19 %, +0.02 %, 53 vs 53
+    beams, +0.004 %; at the default 5e-3 the bursts of this stiff rock broke 59; at 12x12 and the
+    paper's rate x 2, docs/PERFORMANCE.md)."""
     dyn = _injection("dynamic")
     qs = _injection("quasi_static")
     assert dyn[2] >= 5, "the reference must fracture"
@@ -55,9 +71,29 @@ def test_quasi_static_reproduces_the_dynamic_injection():
     assert qs[1] == pytest.approx(dyn[1], rel=0.03)
     assert qs[2] == pytest.approx(dyn[2], rel=0.10, abs=1)
     assert qs[3] == pytest.approx(dyn[3], rel=0.10)
-    # A ramp 50x the paper's leaves little quiet time: the gain in steps is small here (2.3x:
-    # 105,475 vs 240,000 steps); at the paper's rate x 2 it is 88x (12x12, docs/PERFORMANCE.md).
+    # A ramp 50x the paper's leaves little quiet time: the gain in steps is small here (3.3x:
+    # 73,608 vs 240,000 steps); at the paper's rate x 2 it is far larger (12x12, docs/PERFORMANCE.md).
     assert qs[4] < 0.6 * dyn[4]
+
+
+def test_injection_efficiency_is_the_stored_volume():
+    """Eq. (15) from the lost volume equals the volume stored in the well (Eq. 14: S p / (rho_f
+    g)) and in the fracture over the volume injected, at every record of a run that breaks and
+    leaks off: the identity behind the efficiency floor of docs/MODEL.md §12."""
+    from hydrofrac import analysis
+
+    cfg = hf.scenario("fig11-cal").replace(nx=10, ny=10, injection_rate=0.0069 * 50, t_end=24.0,
+                                           leakoff_spacing=2.0)
+    sim = hf.Simulation(cfg)
+    res = sim.run(record_every=0.5, snapshot_every=None, checkpoint_every=None)
+    h = res.history
+    assert sim.n_broken >= 5 and h["V_lost"].iloc[-1] > 0, "the run must break and leak off"
+    stored = h["V"] + cfg.column_section * h["p"] / (cfg.fluid_density * cfg.gravity)
+    injected = cfg.injection_rate * h["t"]
+    live = h["t"] > 0
+    eta = analysis.efficiency_series(res)
+    np.testing.assert_allclose(eta.to_numpy()[live.to_numpy()], (stored / injected)[live], rtol=1e-9)
+    assert analysis.efficiency(res) == pytest.approx(float(stored.iloc[-1] / injected.iloc[-1]), rel=1e-9)
 
 
 def test_column_law_fracture_grows_in_steps_from_47_mpa():
