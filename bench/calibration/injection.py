@@ -1,0 +1,26 @@
+"""fig11-cal with overrides (JSON): one line of totals, then the Fig. 11-12 metrics of
+`hydrofrac reproduce` (stages, stage-3 power law, Eq. 15 efficiency) and the times of the breaks.
+
+usage: python injection.py '{"young_modulus": 6.9e9, "seed": 2}'
+"""
+import json
+import sys
+import time
+
+import numpy as np
+
+import hydrofrac as hf
+from hydrofrac import reproduce_metrics
+
+overrides = json.loads(sys.argv[1]) if len(sys.argv) > 1 else {}
+start = time.time()
+sim = hf.Simulation(hf.scenario("fig11-cal").replace(**overrides))
+res = sim.run(snapshot_every=None, checkpoint_every=None)
+last = res.history.iloc[-1]
+print(json.dumps(overrides), f"wall {time.time() - start:.0f} s, steps {sim._sim.step_count}, "
+      f"broken {sim.n_broken}, V {last['V']:.2f}, V_lost {last['V_lost']:.2f}, "
+      f"q_lost/q {last['q_lost'] / sim.config.injection_rate:.2f}, p_end {last['p'] / 1e6:.1f} MPa")
+for metric in ("stages", "volume_power_law", "efficiency"):
+    print("  ", metric, reproduce_metrics.METRICS[metric]([res]))
+breaks = np.unique(np.round(res.events["time"].to_numpy(), -1))
+print("   break times (10 s bins):", breaks.tolist()[:40], flush=True)
