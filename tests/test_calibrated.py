@@ -3,6 +3,8 @@ quasi-static loading against the dynamic reference, and the paper's qualitative 
 reduced size."""
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import pytest
 
@@ -46,13 +48,20 @@ def test_every_calibrated_scenario_uses_one_rock():
     assert first["granular_modulus"] / first["young_modulus"] == pytest.approx(2.0)
 
 
-def _injection(loading: str) -> tuple[float, float, int, float, int]:
+@functools.lru_cache(maxsize=None)
+def _scaled_injection(loading: str):
     """fig11-cal scaled down: 10x10, injection 50x faster (breakdown after ~15 s instead of
-    ~860 s), coarser leak-off grid."""
+    ~860 s), coarser leak-off grid; run once per loading for the tests that share it."""
     cfg = hf.scenario("fig11-cal").replace(nx=10, ny=10, injection_rate=0.0069 * 50, t_end=24.0,
                                            leakoff_spacing=2.0, loading=loading)
     sim = hf.Simulation(cfg)
     res = sim.run(record_every=0.1, snapshot_every=None, checkpoint_every=None)
+    return cfg, sim, res
+
+
+def _injection(loading: str) -> tuple[float, float, int, float, int]:
+    """Breakdown time, peak pressure, broken beams, final area and steps of :func:`_scaled_injection`."""
+    _, sim, res = _scaled_injection(loading)
     h = res.history
     breakdown = float(res.events["time"].min())
     return breakdown, float(h["p"].max()), sim.n_broken, float(h["area"].iloc[-1]), sim._sim.step_count
@@ -82,10 +91,7 @@ def test_injection_efficiency_is_the_stored_volume():
     leaks off: the identity behind the efficiency floor of docs/MODEL.md §12."""
     from hydrofrac import analysis
 
-    cfg = hf.scenario("fig11-cal").replace(nx=10, ny=10, injection_rate=0.0069 * 50, t_end=24.0,
-                                           leakoff_spacing=2.0)
-    sim = hf.Simulation(cfg)
-    res = sim.run(record_every=0.5, snapshot_every=None, checkpoint_every=None)
+    cfg, sim, res = _scaled_injection("quasi_static")
     h = res.history
     assert sim.n_broken >= 5 and h["V_lost"].iloc[-1] > 0, "the run must break and leak off"
     stored = h["V"] + cfg.column_section * h["p"] / (cfg.fluid_density * cfg.gravity)

@@ -6,8 +6,8 @@ CLI can set ``RAYON_NUM_THREADS`` before it loads.
 from __future__ import annotations
 
 import math
-import sys
 import os
+import sys
 import time as _wall
 from dataclasses import dataclass, field
 from pathlib import Path
