@@ -123,6 +123,8 @@ class Config(BaseModel):
     reservoir_pressure: float = _core("reservoir_pressure")
     leakoff_spacing: float = _core("leakoff_spacing")
     leakoff_every: int = _core("leakoff_every")
+    pore_storage: float = _core("pore_storage")
+    pore_time_step: float = _core("pore_time_step")
     # --- numerics and stopping
     dt: float = _core("dt")
     force_dt: bool = _core("force_dt")
@@ -209,7 +211,7 @@ TABLES: dict[str, tuple[str, ...]] = {
     "fluid": ("fluid_model", "p0", "injection_rate", "column_section", "fluid_density", "gravity",
               "hole"),
     "leakoff": ("leakoff", "permeability", "viscosity", "reservoir_pressure", "leakoff_spacing",
-                "leakoff_every"),
+                "leakoff_every", "pore_storage", "pore_time_step"),
     "run": ("dt", "force_dt", "neighbor_skin", "t_end", "stop_at_equilibrium",
             "equilibrium_window", "equilibrium_tolerance", "target_volume",
             "stop_at_breakthrough", "loading", "quasi_static_max_speedup",

@@ -28,13 +28,10 @@
 use crate::error::{DemError, Result};
 use crate::geometry::Vec2;
 
-use faer::dyn_stack::{MemBuffer, MemStack};
-use faer::sparse::linalg::cholesky::{
-    factorize_symbolic_cholesky, CholeskySymbolicParams, SymbolicCholeskyRaw, SymmetricOrdering,
-};
 use faer::sparse::linalg::SupernodalThreshold;
-use faer::sparse::{SparseColMat, Triplet};
-use faer::{Conj, MatMut, Par, Side};
+use linear::{Factor, FreeNodes};
+
+mod linear;
 
 /// Largest accepted relative residual `||A x - b||_inf / ||b||_inf` of the unit solve.
 pub const RESIDUAL_TOL: f64 = 1e-9;
@@ -105,6 +102,8 @@ pub struct LeakoffSolver {
     outer_flux: f64,
     residual: f64,
     factorizations: usize,
+    /// The transient problem's unknowns and factor for the current fluid nodes and shift.
+    diffusion: Option<(FreeNodes, Factor, f64)>,
 }
 
 impl LeakoffSolver {
@@ -122,6 +121,7 @@ impl LeakoffSolver {
             outer_flux: 0.0,
             residual: 0.0,
             factorizations: 0,
+            diffusion: None,
         })
     }
     /// Marks fluid nodes from the closed loops of the fluid boundary; when the set changed,
@@ -144,12 +144,71 @@ impl LeakoffSolver {
             self.factorizations += 1;
         }
         self.fluid = mask;
+        self.diffusion = None;
         self.field = sol.field;
         self.residual = sol.residual;
-        let (g, q) = fluxes(&self.grid, &self.outer, &self.fluid, &self.field);
+        let (g, q) = fluxes(&self.grid, &self.outer, &self.fluid, &self.field, 1.0);
         self.conductance = g;
         self.outer_flux = q;
         Ok(true)
+    }
+    /// One backward-Euler step of the transient pore pressure (docs/MODEL.md §9, "Transient
+    /// leak-off"): `excess` (pore pressure above `p_res` at every node, row-major) goes from
+    /// time n to n + 1 with the fluid nodes at `boundary_excess` (`p - p_res`) and the outer
+    /// nodes at 0. `shift = h^2 storage mu / (k dt)`; the factor of `(4 + shift) I - neighbours`
+    /// is kept until the fluid nodes or the shift change.
+    pub fn advance_pore_pressure(&mut self, excess: &mut [f64], boundary_excess: f64, shift: f64) -> Result<()> {
+        if excess.len() != self.grid.len() {
+            return Err(DemError::Solver(format!(
+                "pore-pressure field has {} values for {} grid nodes",
+                excess.len(),
+                self.grid.len()
+            )));
+        }
+        if !(shift.is_finite() && shift > 0.0) || !boundary_excess.is_finite() {
+            return Err(DemError::Solver(format!(
+                "transient pore pressure needs a finite shift > 0 and a finite fluid pressure, got {shift:e}, {boundary_excess:e}"
+            )));
+        }
+        if !matches!(&self.diffusion, Some((_, _, s)) if *s == shift) {
+            let nodes = FreeNodes::new(&self.grid, &self.outer, &self.fluid);
+            let factor = Factor::new(nodes.len(), &nodes.matrix(self.grid.nx, shift), SupernodalThreshold::FORCE_SIMPLICIAL)?;
+            self.factorizations += 1;
+            self.diffusion = Some((nodes, factor, shift));
+        }
+        let Some((nodes, factor, _)) = &self.diffusion else { unreachable!("set just above") };
+        let b: Vec<f64> =
+            nodes.free.iter().zip(&nodes.fluid_neighbours).map(|(&p, &nf)| shift * excess[p] + boundary_excess * nf).collect();
+        let mut x = b.clone();
+        if !x.is_empty() {
+            factor.solve_in_place(&mut x)?;
+        }
+        let bnorm = b.iter().fold(0.0_f64, |acc, v| acc.max(v.abs()));
+        let residual = if bnorm > 0.0 { nodes.residual(self.grid.nx, shift, &x, &b) / bnorm } else { 0.0 };
+        if residual.is_nan() || residual > RESIDUAL_TOL {
+            return Err(DemError::Solver(format!(
+                "relative residual {residual:e} of the transient pore-pressure solve ({} unknowns) exceeds {RESIDUAL_TOL:e}",
+                x.len()
+            )));
+        }
+        for (value, (&f, &o)) in excess.iter_mut().zip(self.fluid.iter().zip(&self.outer)) {
+            if f {
+                *value = boundary_excess;
+            } else if o {
+                *value = 0.0;
+            }
+        }
+        for (&p, &v) in nodes.free.iter().zip(&x) {
+            excess[p] = v;
+        }
+        self.residual = residual;
+        Ok(())
+    }
+    /// Flux of the transient field out of the fluid region with the fluid nodes at
+    /// `boundary_excess`, and into the outer boundary, in units of `h (k/mu)` (Pa):
+    /// `dV_lost/dt = h (k/mu) * .0`.
+    pub fn transient_flux(&self, excess: &[f64], boundary_excess: f64) -> (f64, f64) {
+        fluxes(&self.grid, &self.outer, &self.fluid, excess, boundary_excess)
     }
     /// Geometric conductance G of the unit problem (flux out of the fluid region).
     pub fn conductance(&self) -> f64 {
@@ -406,117 +465,35 @@ fn solve_unit(
     fluid: &[bool],
     threshold: SupernodalThreshold,
 ) -> Result<Solved> {
-    let (nx, n) = (grid.nx, grid.len());
-    let mut field = vec![0.0; n];
-    for p in 0..n {
-        if fluid[p] {
-            field[p] = 1.0;
-        }
-    }
-    // free nodes, numbered in node order
-    const NONE: usize = usize::MAX;
-    let mut idx = vec![NONE; n];
-    let mut free: Vec<usize> = Vec::new();
-    for p in 0..n {
-        if !fluid[p] && !outer[p] {
-            idx[p] = free.len();
-            free.push(p);
-        }
-    }
-    let m = free.len();
-    let mut b: Vec<f64> = vec![0.0; m];
-    let mut trips: Vec<Triplet<usize, usize, f64>> = Vec::with_capacity(3 * m);
-    for (k, &p) in free.iter().enumerate() {
-        // a free node is never on the domain edge (edge nodes are outer), so p +- 1, p +- nx exist
-        let nbs = [p - 1, p + 1, p - nx, p + nx];
-        let mut bk = 0.0;
-        for &q in &nbs {
-            if fluid[q] {
-                bk += 1.0;
-            }
-        }
-        b[k] = bk;
-        trips.push(Triplet::new(k, k, 4.0));
-        // lower triangle: neighbours with a smaller free index (left and below)
-        for q in [p - 1, p - nx] {
-            if idx[q] != NONE {
-                trips.push(Triplet::new(k, idx[q], -1.0));
-            }
-        }
-    }
+    let mut field: Vec<f64> = fluid.iter().map(|&f| if f { 1.0 } else { 0.0 }).collect();
+    let nodes = FreeNodes::new(grid, outer, fluid);
+    let m = nodes.len();
+    let b = &nodes.fluid_neighbours;
     let bnorm = b.iter().fold(0.0_f64, |acc, v| acc.max(v.abs()));
     if m == 0 || bnorm == 0.0 {
         return Ok(Solved { field, residual: 0.0, factorized: false, simplicial: true, l_nnz: 0, times: [0.0; 3] });
     }
-    let solver_err = |what: &str, e: &dyn std::fmt::Debug| DemError::Solver(format!("{what}: {e:?}"));
-    let a = SparseColMat::<usize, f64>::try_new_from_triplets(m, m, &trips)
-        .map_err(|e| solver_err("building the matrix", &e))?;
-    let t0 = std::time::Instant::now();
-    let symbolic = factorize_symbolic_cholesky(
-        a.symbolic(),
-        Side::Lower,
-        SymmetricOrdering::Amd,
-        CholeskySymbolicParams { supernodal_flop_ratio_threshold: threshold, ..Default::default() },
-    )
-    .map_err(|e| solver_err("symbolic Cholesky", &e))?;
-    let t1 = std::time::Instant::now();
-    let simplicial = matches!(symbolic.raw(), SymbolicCholeskyRaw::Simplicial(_));
-    let mut l_values = vec![0.0_f64; symbolic.len_val()];
-    let mut mem = MemBuffer::try_new(symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default()))
-        .map_err(|e| solver_err("workspace", &e))?;
-    let llt = symbolic
-        .factorize_numeric_llt(
-            &mut l_values,
-            a.as_ref(),
-            Side::Lower,
-            Default::default(),
-            Par::Seq,
-            MemStack::new(&mut mem),
-            Default::default(),
-        )
-        .map_err(|e| solver_err("numeric Cholesky (matrix not SPD?)", &e))?;
+    let factor = Factor::new(m, &nodes.matrix(grid.nx, 0.0), threshold)?;
     let t2 = std::time::Instant::now();
     let mut x = b.clone();
-    let mut mem2 = MemBuffer::try_new(llt.solve_in_place_scratch::<f64>(1, Par::Seq))
-        .map_err(|e| solver_err("workspace", &e))?;
-    llt.solve_in_place_with_conj(
-        Conj::No,
-        MatMut::from_column_major_slice_mut(&mut x, m, 1),
-        Par::Seq,
-        MemStack::new(&mut mem2),
-    );
-    let t3 = std::time::Instant::now();
-    let times = [(t1 - t0).as_secs_f64(), (t2 - t1).as_secs_f64(), (t3 - t2).as_secs_f64()];
-    // residual from the stencil itself
-    let mut rmax = 0.0_f64;
-    for (k, &p) in free.iter().enumerate() {
-        let mut ax = 4.0 * x[k];
-        for q in [p - 1, p + 1, p - nx, p + nx] {
-            if idx[q] != NONE {
-                ax -= x[idx[q]];
-            }
-        }
-        let r = (ax - b[k]).abs();
-        // NaN-propagating max
-        if r > rmax || r.is_nan() {
-            rmax = r;
-        }
-    }
-    let residual = rmax / bnorm;
+    factor.solve_in_place(&mut x)?;
+    let times = [factor.times[0], factor.times[1], t2.elapsed().as_secs_f64()];
+    let residual = nodes.residual(grid.nx, 0.0, &x, b) / bnorm;
     if residual.is_nan() || residual > RESIDUAL_TOL {
         return Err(DemError::Solver(format!(
             "relative residual {residual:e} of the unit solve ({m} unknowns) exceeds {RESIDUAL_TOL:e}"
         )));
     }
-    for (k, &p) in free.iter().enumerate() {
+    for (k, &p) in nodes.free.iter().enumerate() {
         field[p] = x[k];
     }
-    Ok(Solved { field, residual, factorized: true, simplicial, l_nnz: l_values.len(), times })
+    Ok(Solved { field, residual, factorized: true, simplicial: factor.simplicial(), l_nnz: factor.l_nnz(), times })
 }
 
-/// (G, outer flux): G = sum over links fluid -> non-fluid of (1 - u); outer flux = sum over
-/// links non-outer -> outer of u. Fixed summation order (deterministic).
-fn fluxes(grid: &Grid, outer: &[bool], fluid: &[bool], field: &[f64]) -> (f64, f64) {
+/// (G, outer flux): G = sum over links fluid -> non-fluid of (boundary - u) (the unit problem:
+/// boundary = 1); outer flux = sum over links non-outer -> outer of u. Fixed summation order
+/// (deterministic).
+fn fluxes(grid: &Grid, outer: &[bool], fluid: &[bool], field: &[f64], boundary: f64) -> (f64, f64) {
     let (nx, ny) = (grid.nx, grid.ny);
     let mut g = 0.0;
     let mut q = 0.0;
@@ -539,7 +516,7 @@ fn fluxes(grid: &Grid, outer: &[bool], fluid: &[bool], field: &[f64]) -> (f64, f
             if fluid[p] {
                 for &r in nbs.iter().filter(|&&r| r != usize::MAX) {
                     if !fluid[r] {
-                        g += 1.0 - field[r];
+                        g += boundary - field[r];
                     }
                 }
             } else if outer[p] {
@@ -556,3 +533,5 @@ fn fluxes(grid: &Grid, outer: &[bool], fluid: &[bool], field: &[f64]) -> (f64, f
 
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod tests_transient;

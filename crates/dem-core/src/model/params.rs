@@ -253,6 +253,12 @@ pub struct Params {
     pub leakoff_spacing: f64,
     /// Steps between re-rasterizations of the fluid region for the leak-off grid.
     pub leakoff_every: u64,
+    /// Pore storage coefficient phi c_t (1/Pa): porosity x total compressibility of pore fluid
+    /// and rock. 0 = incompressible, the steady Laplace Eq. (12) of the paper; > 0 = the
+    /// transient form of Eq. (10) (docs/MODEL.md §9).
+    pub pore_storage: f64,
+    /// Fluid-time step of the transient pore-pressure solve (s), backward Euler.
+    pub pore_time_step: f64,
     // numerics and stopping
     /// Time step (s).
     pub dt: f64,
@@ -323,6 +329,8 @@ impl Default for Params {
             reservoir_pressure: 6.9e6,
             leakoff_spacing: 1.0,
             leakoff_every: 100,
+            pore_storage: 0.0,
+            pore_time_step: 1.0,
             dt: 1e-4,
             force_dt: false,
             neighbor_skin: None,

@@ -105,6 +105,10 @@ pub const PARAM_SPEC: &[ParamSpec] = &[
     spec!(reservoir_pressure, "Pa", NON_NEGATIVE, "Pore pressure on the domain edge"),
     spec!(leakoff_spacing, "m", POSITIVE, "Node spacing of the leak-off finite-difference grid"),
     spec!(leakoff_every, "steps", Domain::Integer { min: 1, max: i64::MAX as u64 }, "Steps between re-rasterizations of the fluid region"),
+    spec!(pore_storage, "1/Pa", NON_NEGATIVE,
+        "Pore storage phi c_t (porosity x total compressibility); 0 = incompressible, steady Laplace Eq. (12) (the paper); \
+         > 0 = transient leak-off, storage dp/dt = (k/mu) laplacian p (docs/MODEL.md §9)"),
+    spec!(pore_time_step, "s", POSITIVE, "Fluid-time step of the transient pore-pressure solve (backward Euler), pore_storage > 0"),
     // numerics and stopping
     spec!(dt, "s", POSITIVE, "Time step"),
     spec!(force_dt, "-", Domain::Flag, "Accept a dt above the critical time step estimate"),

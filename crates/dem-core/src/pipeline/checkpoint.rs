@@ -61,6 +61,7 @@ impl Simulation {
         w.section(RunState::SECTION, RunState::SECTION_VERSION, |w| {
             s.write_main(w);
             s.write_clock(w);
+            s.write_pore_pressure(w);
         });
         w.section(NEIGHBORS_SECTION, 1, |w| w.f64(self.neighbors.skin));
         let sum = checksum(&w.0);
@@ -131,9 +132,14 @@ fn restore_sections(file: &mut Reader) -> Result<Simulation> {
         FluidRegion::read_checkpoint(r, &m.topology, &m.bodies)
     })?;
     let (n_beams, dt) = (m.beams.len(), m.params.dt);
-    section(file, RunState::SECTION, RunState::SECTION_VERSION, |r| {
+    let grid_nodes = sim.leakoff_grid_nodes();
+    versioned_section(file, RunState::SECTION, RunState::SECTION_VERSION, |r, version| {
         sim.state.read_main(r, n_beams)?;
-        sim.state.read_clock(r, dt)
+        sim.state.read_clock(r, dt)?;
+        if version >= 2 {
+            sim.state.read_pore_pressure(r, grid_nodes)?;
+        }
+        Ok(())
     })?;
     let skin = section(file, NEIGHBORS_SECTION, 1, |r| r.f64())?;
     finish_restore(sim, skin)

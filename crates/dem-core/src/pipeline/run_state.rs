@@ -48,6 +48,11 @@ pub struct RunState {
     pub equilibrium_samples: Vec<(f64, f64, usize)>,
     /// Loops the leak-off grid was last rasterized from (kept so a restore is exact).
     pub leakoff_loops: Vec<Vec<Vec2>>,
+    /// Transient leak-off (`pore_storage > 0`): pore pressure above `p_res` at every leak-off
+    /// grid node (Pa, row-major); empty for the steady leak-off.
+    pub pore_excess: Vec<f64>,
+    /// Fluid time (units of dt) not yet taken by a pore-pressure step.
+    pub pore_pending_ticks: u64,
     /// Energies of the last force evaluation (J).
     pub beam_energy: f64,
     pub contact_energy: f64,
@@ -76,10 +81,11 @@ fn stop_reason_from(code: u64) -> Result<Option<StopReason>> {
 }
 
 /// Checkpoint section of the run state: counters, phase, fluid read-outs, break log,
-/// equilibrium samples, leak-off loops (`write_main`), then the clocks (`write_clock`).
+/// equilibrium samples, leak-off loops (`write_main`), then the clocks (`write_clock`), then
+/// (version 2) the transient pore pressure (`write_pore_pressure`).
 impl RunState {
     pub(crate) const SECTION: &'static [u8; 8] = b"runstate";
-    pub(crate) const SECTION_VERSION: u64 = 1;
+    pub(crate) const SECTION_VERSION: u64 = 2;
 
     pub(crate) fn write_main(&self, w: &mut Writer) {
         w.u64(self.step);
@@ -163,6 +169,26 @@ impl RunState {
         self.clock.quiet_steps = r.u64()?;
         if self.clock.speedup == 0 || self.time != self.fluid_ticks as f64 * dt {
             return Err(corrupt("fluid clock does not match the fluid time"));
+        }
+        Ok(())
+    }
+
+    pub(crate) fn write_pore_pressure(&self, w: &mut Writer) {
+        w.u64(self.pore_pending_ticks);
+        w.u64(self.pore_excess.len() as u64);
+        self.pore_excess.iter().for_each(|&x| w.f64(x));
+    }
+
+    /// Reads the transient pore pressure; it must have `grid_nodes` values or none.
+    pub(crate) fn read_pore_pressure(&mut self, r: &mut Reader, grid_nodes: usize) -> Result<()> {
+        self.pore_pending_ticks = r.u64()?;
+        let n = r.len()?;
+        if n != 0 && n != grid_nodes {
+            return Err(corrupt(format!("pore pressure has {n} values for {grid_nodes} leak-off grid nodes")));
+        }
+        self.pore_excess = (0..n).map(|_| r.f64()).collect::<Result<_>>()?;
+        if self.pore_excess.iter().any(|x| !x.is_finite()) {
+            return Err(corrupt("pore pressure is not finite"));
         }
         Ok(())
     }

@@ -115,6 +115,8 @@ impl Simulation {
                 forces_stale: true,
                 equilibrium_samples: Vec::new(),
                 leakoff_loops: Vec::new(),
+                pore_excess: Vec::new(),
+                pore_pending_ticks: 0,
                 beam_energy: 0.0,
                 contact_energy: 0.0,
             },
@@ -327,10 +329,44 @@ impl Simulation {
             self.state.conductance = solver.conductance();
             self.state.leakoff_loops = loops;
         }
-        self.state.q_lost =
-            p.thickness * p.permeability / p.viscosity * (self.state.pressure - p.reservoir_pressure) * self.state.conductance;
+        // (h k / mu) (p - p_res) G in this order: the steady rate is bitwise what it always was.
+        self.state.q_lost = if p.pore_storage > 0.0 {
+            let flux = self.advance_pore_pressure(ticks)?;
+            let p = &self.model.params;
+            p.thickness * p.permeability / p.viscosity * flux
+        } else {
+            p.thickness * p.permeability / p.viscosity * (self.state.pressure - p.reservoir_pressure) * self.state.conductance
+        };
+        let p = &self.model.params;
         self.state.lost_volume += self.state.q_lost * (ticks as f64 * p.dt);
         Ok(())
+    }
+
+    /// Transient leak-off: advances the pore pressure by whole `pore_time_step`s of the fluid
+    /// time passed (backward Euler, the fluid at the current pressure) and returns the flux out
+    /// of the fluid region at the current pressure, in units of `h k / mu` (Pa).
+    fn advance_pore_pressure(&mut self, ticks: u64) -> Result<f64> {
+        let Some(solver) = self.leakoff.as_mut() else { return Ok(0.0) };
+        let p = &self.model.params;
+        let excess = self.state.pressure - p.reservoir_pressure;
+        if self.state.pore_excess.is_empty() {
+            self.state.pore_excess = vec![0.0; solver.grid().len()];
+        }
+        let step_ticks = ((p.pore_time_step / p.dt).round() as u64).max(1);
+        let step = step_ticks as f64 * p.dt;
+        let spacing = solver.grid().spacing;
+        let shift = spacing * spacing * p.pore_storage * p.viscosity / (p.permeability * step);
+        self.state.pore_pending_ticks += ticks;
+        while self.state.pore_pending_ticks >= step_ticks {
+            solver.advance_pore_pressure(&mut self.state.pore_excess, excess, shift)?;
+            self.state.pore_pending_ticks -= step_ticks;
+        }
+        Ok(solver.transient_flux(&self.state.pore_excess, excess).0)
+    }
+
+    /// Nodes of the leak-off grid (0 without leak-off).
+    pub(crate) fn leakoff_grid_nodes(&self) -> usize {
+        self.leakoff.as_ref().map_or(0, |s| s.grid().len())
     }
 
     /// Advances the step counter and the clocks; ends settling (t = 0) when the rock has
@@ -548,7 +584,12 @@ impl Simulation {
         }
         let p = &self.model.params;
         let dp = self.state.pressure - p.reservoir_pressure;
-        let field = solver.unit_field().iter().map(|u| p.reservoir_pressure + dp * u).collect();
+        let field = if self.state.pore_excess.is_empty() {
+            solver.unit_field().iter().map(|u| p.reservoir_pressure + dp * u).collect()
+        } else {
+            let fluid = solver.fluid_mask();
+            self.state.pore_excess.iter().zip(fluid).map(|(&w, &f)| p.reservoir_pressure + if f { dp } else { w }).collect()
+        };
         Some((field, solver.grid()))
     }
 

@@ -68,13 +68,33 @@ fn assemble(sections: &[([u8; 8], u64, Vec<u8>)]) -> Vec<u8> {
 #[test]
 fn the_checkpoint_is_one_section_per_owner_in_order() {
     let tags: Vec<[u8; 8]> = sections(&stressed(true).checkpoint()).into_iter().map(|(t, v, _)| {
-        // The border elements' section is at version 2 (the far field); the others at 1.
-        assert_eq!(v, if &t == Borders::SECTION { Borders::SECTION_VERSION } else { 1 });
+        // The border elements' section is at version 2 (the far field), the run state's at 2
+        // (the transient pore pressure); the others at 1.
+        let current = match &t {
+            t if t == Borders::SECTION => Borders::SECTION_VERSION,
+            t if t == RunState::SECTION => RunState::SECTION_VERSION,
+            _ => 1,
+        };
+        assert_eq!(v, current);
         t
     }).collect();
     let expected = [Params::SECTION, Tessellation::SECTION, Bodies::SECTION, Beams::SECTION, Borders::SECTION,
         FluidRegion::SECTION, RunState::SECTION, NEIGHBORS_SECTION];
     assert_eq!(tags, expected.map(|t| *t));
+}
+
+#[test]
+fn a_version_1_run_state_without_pore_pressure_still_restores() {
+    let sim = stressed(true);
+    let mut parts = sections(&sim.checkpoint());
+    let run = parts.iter_mut().find(|(t, _, _)| t == RunState::SECTION).unwrap();
+    // Version 2 appended the pending pore ticks and the (here empty) pore field: two u64.
+    let (pending, len) = (&run.2[run.2.len() - 16..run.2.len() - 8], &run.2[run.2.len() - 8..]);
+    assert_eq!((pending, len), (&[0u8; 8][..], &[0u8; 8][..]));
+    run.2.truncate(run.2.len() - 16);
+    run.1 = 1;
+    let back = Simulation::restore(&assemble(&parts)).expect("version 1 restores");
+    assert_eq!(back.checkpoint(), sim.checkpoint());
 }
 
 #[test]
