@@ -1,5 +1,6 @@
 """fig11-cal with overrides (JSON): one line of totals, then the Fig. 11-12 metrics of
-`hydrofrac reproduce` (stages, stage-3 power law, Eq. 15 efficiency) and the times of the breaks.
+`hydrofrac reproduce` (stages, stage-3 power law, Eq. 15 efficiency), the times of the breaks
+and the history every 100 s (p, V, V_lost, q_lost / q, broken beams).
 
 usage: python injection.py '{"young_modulus": 6.9e9, "seed": 2}'
 """
@@ -24,3 +25,9 @@ for metric in ("stages", "volume_power_law", "efficiency"):
     print("  ", metric, reproduce_metrics.METRICS[metric]([res]))
 breaks = np.unique(np.round(res.events["time"].to_numpy(), -1))
 print("   break times (10 s bins):", breaks.tolist()[:40], flush=True)
+history = res.history
+times = history["t"].to_numpy()
+for t in range(100, int(times[-1]) + 1, 100):
+    row = history.iloc[min(np.searchsorted(times, t), len(times) - 1)]
+    print(f"   t {row['t']:6.0f} p {row['p'] / 1e6:6.2f} V {row['V']:6.3f} Vlost {row['V_lost']:6.2f} "
+          f"ql/q {row['q_lost'] / sim.config.injection_rate:5.2f} nb {int(row['n_broken'])}", flush=True)

@@ -104,6 +104,9 @@ pub struct LeakoffSolver {
     factorizations: usize,
     /// The transient problem's unknowns and factor for the current fluid nodes and shift.
     diffusion: Option<(FreeNodes, Factor, f64)>,
+    /// For the transient loss: (links fluid -> non-fluid, sum of the field over their far ends)
+    /// of the current fluid nodes and field; `None` when either changed.
+    loss_links: Option<(f64, f64)>,
 }
 
 impl LeakoffSolver {
@@ -122,6 +125,7 @@ impl LeakoffSolver {
             residual: 0.0,
             factorizations: 0,
             diffusion: None,
+            loss_links: None,
         })
     }
     /// Marks fluid nodes from the closed loops of the fluid boundary; when the set changed,
@@ -145,6 +149,7 @@ impl LeakoffSolver {
         }
         self.fluid = mask;
         self.diffusion = None;
+        self.loss_links = None;
         self.field = sol.field;
         self.residual = sol.residual;
         let (g, q) = fluxes(&self.grid, &self.outer, &self.fluid, &self.field, 1.0);
@@ -202,13 +207,23 @@ impl LeakoffSolver {
             excess[p] = v;
         }
         self.residual = residual;
+        self.loss_links = None;
         Ok(())
     }
     /// Flux of the transient field out of the fluid region with the fluid nodes at
     /// `boundary_excess`, and into the outer boundary, in units of `h (k/mu)` (Pa):
-    /// `dV_lost/dt = h (k/mu) * .0`.
+    /// `dV_lost/dt = h (k/mu) * .0`. One pass over the grid.
     pub fn transient_flux(&self, excess: &[f64], boundary_excess: f64) -> (f64, f64) {
         fluxes(&self.grid, &self.outer, &self.fluid, excess, boundary_excess)
+    }
+    /// The flux out of the fluid region of [`LeakoffSolver::transient_flux`] for the field of the
+    /// last [`LeakoffSolver::advance_pore_pressure`], at any fluid pressure without a pass over
+    /// the grid: `boundary_excess L - W` with L links fluid -> non-fluid and W the field summed
+    /// over their far ends, both kept until the fluid nodes or the field change (the step
+    /// calls this every time the pressure moves).
+    pub fn transient_loss(&mut self, excess: &[f64], boundary_excess: f64) -> f64 {
+        let (links, far_field) = *self.loss_links.get_or_insert_with(|| fluid_links(&self.grid, &self.fluid, excess));
+        boundary_excess * links - far_field
     }
     /// Geometric conductance G of the unit problem (flux out of the fluid region).
     pub fn conductance(&self) -> f64 {
@@ -490,45 +505,47 @@ fn solve_unit(
     Ok(Solved { field, residual, factorized: true, simplicial: factor.simplicial(), l_nnz: factor.l_nnz(), times })
 }
 
+/// The grid neighbours of node `p` (4, fewer on the domain edge), in a fixed order.
+#[inline]
+fn neighbours(grid: &Grid, p: usize) -> impl Iterator<Item = usize> {
+    let (nx, ny) = (grid.nx, grid.ny);
+    let (i, j) = (p % nx, p / nx);
+    [(i > 0, p.wrapping_sub(1)), (i + 1 < nx, p + 1), (j > 0, p.wrapping_sub(nx)), (j + 1 < ny, p + nx)]
+        .into_iter()
+        .filter_map(|(inside, q)| inside.then_some(q))
+}
+
 /// (G, outer flux): G = sum over links fluid -> non-fluid of (boundary - u) (the unit problem:
 /// boundary = 1); outer flux = sum over links non-outer -> outer of u. Fixed summation order
 /// (deterministic).
 fn fluxes(grid: &Grid, outer: &[bool], fluid: &[bool], field: &[f64], boundary: f64) -> (f64, f64) {
-    let (nx, ny) = (grid.nx, grid.ny);
     let mut g = 0.0;
     let mut q = 0.0;
-    for j in 0..ny {
-        for i in 0..nx {
-            let p = j * nx + i;
-            let mut nbs = [usize::MAX; 4];
-            if i > 0 {
-                nbs[0] = p - 1;
+    for p in 0..grid.len() {
+        if fluid[p] {
+            for r in neighbours(grid, p).filter(|&r| !fluid[r]) {
+                g += boundary - field[r];
             }
-            if i + 1 < nx {
-                nbs[1] = p + 1;
-            }
-            if j > 0 {
-                nbs[2] = p - nx;
-            }
-            if j + 1 < ny {
-                nbs[3] = p + nx;
-            }
-            if fluid[p] {
-                for &r in nbs.iter().filter(|&&r| r != usize::MAX) {
-                    if !fluid[r] {
-                        g += boundary - field[r];
-                    }
-                }
-            } else if outer[p] {
-                for &r in nbs.iter().filter(|&&r| r != usize::MAX) {
-                    if !outer[r] {
-                        q += field[r];
-                    }
-                }
+        } else if outer[p] {
+            for r in neighbours(grid, p).filter(|&r| !outer[r]) {
+                q += field[r];
             }
         }
     }
     (g, q)
+}
+
+/// (number of links fluid -> non-fluid, sum of `field` over their far ends), in the order of
+/// [`fluxes`]: the flux out of the fluid region is `boundary * links - sum`.
+fn fluid_links(grid: &Grid, fluid: &[bool], field: &[f64]) -> (f64, f64) {
+    let (mut links, mut sum) = (0.0, 0.0);
+    for p in (0..grid.len()).filter(|&p| fluid[p]) {
+        for r in neighbours(grid, p).filter(|&r| !fluid[r]) {
+            links += 1.0;
+            sum += field[r];
+        }
+    }
+    (links, sum)
 }
 
 #[cfg(test)]

@@ -361,7 +361,7 @@ impl Simulation {
             solver.advance_pore_pressure(&mut self.state.pore_excess, excess, shift)?;
             self.state.pore_pending_ticks -= step_ticks;
         }
-        Ok(solver.transient_flux(&self.state.pore_excess, excess).0)
+        Ok(solver.transient_loss(&self.state.pore_excess, excess))
     }
 
     /// Nodes of the leak-off grid (0 without leak-off).

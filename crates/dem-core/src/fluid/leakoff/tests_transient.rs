@@ -97,6 +97,26 @@ fn transient_field_relaxes_to_the_steady_unit_solution() {
 }
 
 #[test]
+fn the_cached_loss_is_the_flux_at_any_pressure_and_follows_the_field_and_the_region() {
+    let mut s = crack_solver(0.5);
+    let mut w = vec![0.0; s.grid.len()];
+    let check = |s: &mut LeakoffSolver, w: &[f64]| {
+        for boundary in [0.5, 1.0, 2.3, -0.7] {
+            let (flux, _) = s.transient_flux(w, boundary);
+            let loss = s.transient_loss(w, boundary);
+            assert!((loss - flux).abs() <= 1e-12 * flux.abs().max(1.0), "{loss} vs {flux} at {boundary}");
+        }
+    };
+    check(&mut s, &w);
+    for _ in 0..3 {
+        s.advance_pore_pressure(&mut w, 1.0, 2.0).unwrap();
+        check(&mut s, &w);
+    }
+    s.update(&[vec![Vec2::new(10.0, 15.0), Vec2::new(55.0, 15.0)]]).unwrap();
+    check(&mut s, &w);
+}
+
+#[test]
 fn a_new_fluid_region_refactorizes_and_holds_the_fluid_pressure() {
     let mut s = crack_solver(0.5);
     let mut w = vec![0.0; s.grid.len()];
