@@ -23,8 +23,11 @@
 //! the current polygon's bounding box lies inside its line by more than the clip's rounding
 //! (exact: such a pass finds every vertex inside and cuts nothing). A pass whose outside vertices
 //! form one run (the convex case) copies the inside run and appends the two crossings without a
-//! branch per vertex. No buffer is zero-filled (`MaybeUninit` stacks written as they fill) and
-//! the edge labels are one bit mask. The intersection is the same set as with the passes in
+//! branch per vertex. Sliver shortcut: when the box left by the first pass is inside every far
+//! side of `b` (all but the two next to the first), the two end passes run with no box tests
+//! and no box refresh (bitwise the same result: the skipped tests could only have skipped
+//! passes that cut nothing). No buffer is zero-filled (`MaybeUninit` stacks written as they
+//! fill) and the edge labels are one bit mask. The intersection is the same set as with the passes in
 //! `b`'s order (the plain clip, `reference`), but its vertices come out in another order and
 //! rounding: results agree with it to rounding level, not bitwise (bounded by tests).
 
@@ -117,6 +120,29 @@ impl Buf {
     }
 }
 
+/// The two clip buffers: the current polygon and the one the next pass writes.
+struct Clipper {
+    bufs: [Buf; 2],
+    cur: usize,
+    s: [MaybeUninit<f64>; CAP],
+}
+
+impl Clipper {
+    #[inline(always)]
+    fn polygon(&self) -> &Buf {
+        &self.bufs[self.cur]
+    }
+    /// Clips the current polygon by the left half-plane of p0 -> p0 + e; true when it cut.
+    #[inline(always)]
+    fn pass(&mut self, (p0, e): (Vec2, Vec2)) -> bool {
+        let (first, second) = self.bufs.split_at_mut(1);
+        let (src, dst) = if self.cur == 0 { (&first[0], &mut second[0]) } else { (&second[0], &mut first[0]) };
+        let cut = clip_half_plane(src, dst, &mut self.s, p0, e);
+        self.cur ^= cut as usize;
+        cut
+    }
+}
+
 #[inline]
 fn bbox(p: &[Vec2]) -> (Vec2, Vec2) {
     let mut lo = p[0];
@@ -162,7 +188,7 @@ fn crossing(p: Vec2, q: Vec2, sp: f64, sq: f64) -> Vec2 {
 /// vertices form one run (always, for a convex polygon, unless rounding makes nearly collinear
 /// vertices alternate) the inside run is copied and the two crossings appended, without a
 /// branch per vertex; other sign patterns take the vertex-by-vertex Sutherland–Hodgman loop.
-#[inline]
+#[inline(always)]
 fn clip_half_plane(cur: &Buf, out: &mut Buf, s: &mut [MaybeUninit<f64>; CAP], p0: Vec2, e: Vec2) -> bool {
     let pts = cur.p.as_slice();
     let n = pts.len();
@@ -188,10 +214,11 @@ fn clip_half_plane(cur: &Buf, out: &mut Buf, s: &mut [MaybeUninit<f64>; CAP], p0
         return true; // every vertex outside: nothing left
     }
     // (n < CAP - 1: room for the two crossings, which a convex clip always has.)
-    if enter.count_ones() == 1 && n < CAP - 1 {
+    // One run (one entering vertex; no `count_ones`: baseline x86-64 has no popcnt).
+    if enter & (enter - 1) == 0 && n < CAP - 1 {
         let first = enter.trailing_zeros() as usize;
         let last = leave.trailing_zeros() as usize;
-        let kept = inside.count_ones() as usize;
+        let kept = if last >= first { last - first + 1 } else { last + n - first + 1 };
         let mut labels = 0u64;
         let mut i = first;
         for m in 0..kept {
@@ -277,6 +304,12 @@ fn bounding_box(p: &[Vec2]) -> (Vec2, f64, f64) {
 ///
 /// Polygons with fewer than 3 or more than [`MAX_VERTICES`] vertices give `None`.
 pub fn overlap(a: &[Vec2], centroid_a: Vec2, b: &[Vec2], centroid_b: Vec2) -> Option<Overlap> {
+    clip_overlap(a, centroid_a, b, centroid_b, true)
+}
+
+/// [`overlap`], with or without the sliver shortcut (the tests check that it changes no bit).
+#[inline(always)]
+fn clip_overlap(a: &[Vec2], centroid_a: Vec2, b: &[Vec2], centroid_b: Vec2, sliver_shortcut: bool) -> Option<Overlap> {
     let (na, nb) = (a.len(), b.len());
     if !(3..=MAX_VERTICES).contains(&na) || !(3..=MAX_VERTICES).contains(&nb) {
         return None;
@@ -289,11 +322,11 @@ pub fn overlap(a: &[Vec2], centroid_a: Vec2, b: &[Vec2], centroid_b: Vec2) -> Op
 
     // Local copies (both fit: na, nb <= MAX_VERTICES <= CAP, checked above).
     let o = a[0];
-    let mut bufs = [Buf::new(), Buf::new()];
-    for (slot, &p) in bufs[0].p.buf.iter_mut().zip(a) {
+    let mut clip = Clipper { bufs: [Buf::new(), Buf::new()], cur: 0, s: [const { MaybeUninit::uninit() }; CAP] };
+    for (slot, &p) in clip.bufs[0].p.buf.iter_mut().zip(a) {
         slot.write(p - o);
     }
-    bufs[0].p.n = na;
+    clip.bufs[0].p.n = na;
     let mut lb_buf: Stack<Vec2, MAX_VERTICES> = Stack::new();
     for (slot, &p) in lb_buf.buf.iter_mut().zip(b) {
         slot.write(p - o);
@@ -309,29 +342,65 @@ pub fn overlap(a: &[Vec2], centroid_a: Vec2, b: &[Vec2], centroid_b: Vec2) -> Op
     // and max commute with subtracting o.
     let (llo, lhi) = (alo - o, ahi - o);
     let (mut centre, mut hx, mut hy) = ((llo + lhi) * 0.5, 0.5 * (lhi.x - llo.x), 0.5 * (lhi.y - llo.y));
-    let mut cur = 0usize;
-    let mut s = [const { MaybeUninit::<f64>::uninit() }; CAP];
-    let mut k = first;
-    for _ in 0..nb {
-        let side = k;
-        k = if k + 1 == nb { 0 } else { k + 1 };
+    let line = |side: usize| {
         let p0 = lb[side];
-        let e = lb[k] - p0;
+        (p0, lb[if side + 1 == nb { 0 } else { side + 1 }] - p0)
+    };
+    let margin = SEPARATION_MARGIN * extent;
+    let step = |k: usize| if k + 1 == nb { 0 } else { k + 1 };
+    let box_inside = |(p0, e): (Vec2, Vec2), centre: Vec2, hx: f64, hy: f64| {
         let (ex, ey) = (e.x.abs(), e.y.abs());
-        if e.cross(centre - p0) - (ex * hy + ey * hx) > SEPARATION_MARGIN * extent * (ex + ey) {
+        e.cross(centre - p0) - (ex * hy + ey * hx) > margin * (ex + ey)
+    };
+    let mut k = first;
+    for pass_no in 0..nb {
+        let side = k;
+        k = step(k);
+        let l = line(side);
+        if box_inside(l, centre, hx, hy) {
             continue;
         }
-        let (first, second) = bufs.split_at_mut(1);
-        let (src, dst) = if cur == 0 { (&first[0], &mut second[0]) } else { (&second[0], &mut first[0]) };
-        if clip_half_plane(src, dst, &mut s, p0, e) {
-            cur = 1 - cur;
-            if bufs[cur].len() < 3 {
+        if clip.pass(l) {
+            if clip.polygon().len() < 3 {
                 return None;
             }
-            (centre, hx, hy) = bounding_box(bufs[cur].p.as_slice());
+            (centre, hx, hy) = bounding_box(clip.polygon().p.as_slice());
+            if sliver_shortcut && pass_no == 0 {
+                // Sliver shortcut: when the box of what the first pass left is inside every
+                // side of b but the two next to `first`, only those two can cut, in the loop's
+                // order (first + 1, then first - 1): they are taken without box tests or box
+                // refreshes. Exact: later cuts only shrink the polygon (to rounding, far below
+                // the margin), so the far sides skip as they would after a refresh. One
+                // well-predicted branch replaces a chain of box tests and refreshes.
+                let prev = if first == 0 { nb - 1 } else { first - 1 };
+                let mut far_clear = true;
+                let mut m = step(k);
+                while m != prev {
+                    far_clear &= box_inside(line(m), centre, hx, hy);
+                    m = step(m);
+                }
+                if far_clear {
+                    #[cfg(test)]
+                    let mut cuts = 0;
+                    for side in [k, prev] {
+                        if clip.pass(line(side)) {
+                            if clip.polygon().len() < 3 {
+                                return None;
+                            }
+                            #[cfg(test)]
+                            {
+                                cuts += 1;
+                            }
+                        }
+                    }
+                    #[cfg(test)]
+                    tests::note_sliver_shortcut(cuts);
+                    break;
+                }
+            }
         }
     }
-    let poly = &bufs[cur];
+    let poly = clip.polygon();
     let pts = poly.p.as_slice();
     let n = pts.len();
 
@@ -388,11 +457,12 @@ pub(super) fn finish_overlap(o: Vec2, area: f64, centroid: Vec2, cross: &[Vec2],
                 }
             }
         }
-        let mut normal = unit((cross[i1] - cross[i0]).perp());
+        let normal = unit((cross[i1] - cross[i0]).perp());
         if normal != Vec2::ZERO && normal.is_finite() {
-            if normal.dot(dc) < 0.0 {
-                normal = -normal;
-            }
+            // The orientation of the chord is as random as where the clipped polygon starts:
+            // flip by a select (an exact negation), not a branch.
+            let flip = normal.dot(dc) < 0.0;
+            let normal = Vec2::new(if flip { -normal.x } else { normal.x }, if flip { -normal.y } else { normal.y });
             let c0 = o + cross[i0];
             let c1 = o + cross[i1];
             let mid = o + 0.5 * (cross[i0] + cross[i1]);

@@ -400,3 +400,98 @@ fn several_outside_runs_take_the_general_pass() {
     // 0.3 high: the teeth rise 0.8 per unit from y = 0.2).
     assert!((new.area - (2.0 - 2.0 * 0.5 * 0.75 * 0.3)).abs() < 1e-14, "area {}", new.area);
 }
+
+thread_local! {
+    /// How often the sliver shortcut ran with 0, 1 or 2 cutting end passes (this thread).
+    static SHORTCUT_CUTS: std::cell::Cell<[usize; 3]> = const { std::cell::Cell::new([0; 3]) };
+}
+
+/// Called by the sliver shortcut of [`clip_overlap`] with the number of end passes that cut.
+pub(super) fn note_sliver_shortcut(cuts: usize) {
+    SHORTCUT_CUTS.with(|c| {
+        let mut v = c.get();
+        v[cuts] += 1;
+        c.set(v);
+    });
+}
+
+/// Every field of an overlap as bits, so that -0.0 and 0.0 (or two NaNs) are told apart.
+fn overlap_bits(o: &Option<Overlap>) -> Option<Vec<u64>> {
+    o.map(|o| {
+        let mut v = vec![o.area.to_bits()];
+        for p in [o.centroid, o.contact_point, o.normal] {
+            v.extend([p.x.to_bits(), p.y.to_bits()]);
+        }
+        if let Some((p, q)) = o.chord {
+            v.extend([p.x.to_bits(), p.y.to_bits(), q.x.to_bits(), q.y.to_bits()]);
+        }
+        v
+    })
+}
+
+/// The sliver shortcut gives the same bits as the passes round `b` with box tests, on
+/// neighbour slivers with ends cut by none, one or both of b's end sides (pushed, turned both
+/// ways, turned until the shared sides cross, one end sheared), exactly collinear sides
+/// (rectangles and lattice hexagons, touching and pushed), far from the origin, deep random
+/// pairs and the candidate pairs of a simulated rock.
+#[test]
+fn sliver_shortcut_changes_no_bit() {
+    SHORTCUT_CUTS.with(|c| c.set([0; 3]));
+    let mut compared = 0usize;
+    let mut same = |a: &[Vec2], b: &[Vec2], what: &dyn Fn() -> String| {
+        for (x, y) in [(a, b), (b, a)] {
+            let with = clip_overlap(x, c(x), y, c(y), true);
+            let without = clip_overlap(x, c(x), y, c(y), false);
+            assert_eq!(overlap_bits(&with), overlap_bits(&without), "{}: {with:?} vs {without:?}", what());
+            compared += 1;
+        }
+    };
+    let mut rng = crate::geometry::rng::SplitMix64::new(19);
+    for trial in 0..20000 {
+        let scale = [1.0, 1e3, 1e5][trial % 3];
+        let at = Vec2::new((rng.next_f64() - 0.5) * scale, (rng.next_f64() - 0.5) * scale);
+        let (a, b) = neighbours(at);
+        let n = outward_normal(&a);
+        let side = (a[2] - a[1]).norm();
+        let m = a[1] + (a[2] - a[1]) * rng.next_f64();
+        let d = (if rng.next_f64() < 0.8 { -1.0 } else { 1.0 }) * 10f64.powf(-15.0 + 12.0 * rng.next_f64());
+        // Turns from none to several times depth / side (then the shared sides cross).
+        let turn = (rng.next_f64() - 0.5) * 10.0 * d.abs() / side * [0.0, 0.1, 1.0][trial % 3];
+        let mut bp = shift(&rotate_about(&b, m, turn), n * d);
+        if trial % 7 == 0 {
+            // Shear: one end of b's copy of the shared side pushed further.
+            let k = if trial % 2 == 0 { 0 } else { 3 };
+            bp[k] -= n * (2.0 * d.abs());
+        }
+        same(&a, &bp, &|| format!("neighbours {trial} d={d:e} turn={turn:e} at={at:?}"));
+        // Exactly collinear top and bottom sides: rectangles side by side.
+        let h = 0.5 + rng.next_f64();
+        let ra = rect(at.x, at.y, at.x + 1.0, at.y + h);
+        let dy = [0.0, 1e-9 * (rng.next_f64() - 0.5), 0.1 * (rng.next_f64() - 0.5)][trial % 3];
+        let rb = rect(at.x + 1.0 + d, at.y + dy, at.x + 2.0 + d, at.y + h + dy);
+        same(&ra, &rb, &|| format!("rectangles {trial} d={d:e} dy={dy:e}"));
+        // Lattice hexagons sharing a side (collinear to rounding), touching or pushed.
+        let r = 0.7;
+        let ha = regular(6, r, at, 0.0);
+        let dir = Vec2::new(0.5 * 3f64.sqrt(), 0.5);
+        let hb = regular(6, r, at + dir * (3f64.sqrt() * r + [0.0, d][trial % 2]), 0.0);
+        same(&ha, &hb, &|| format!("hexagons {trial} d={d:e}"));
+        // Deep random pairs.
+        let pa = regular(4 + (rng.next_u64() % 9) as usize, 1.0, at, rng.next_f64());
+        let off = Vec2::new(rng.next_f64() * 3.0 - 1.5, rng.next_f64() * 3.0 - 1.5);
+        let pb = regular(4 + (rng.next_u64() % 9) as usize, 0.3 + rng.next_f64(), at + off, rng.next_f64());
+        same(&pa, &pb, &|| format!("regular {trial}"));
+    }
+    use crate::{Params, Simulation};
+    let mut sim = Simulation::from_lattice(Params::tectonic_benchmark(), 10, 10, 4.8, 1.0, 3).unwrap();
+    for _ in 0..4 {
+        sim.step(300).unwrap();
+        let bodies = &sim.model.bodies;
+        for &(i, j) in &sim.neighbors.pairs {
+            same(bodies.vertices(i), bodies.vertices(j), &|| format!("pair {i} {j}"));
+        }
+    }
+    let cuts = SHORTCUT_CUTS.with(|c| c.get());
+    println!("compared {compared}, shortcut with 0/1/2 cutting end passes: {cuts:?}");
+    assert!(cuts.iter().all(|&k| k > 500), "shortcut paths not all exercised: {cuts:?}");
+}
