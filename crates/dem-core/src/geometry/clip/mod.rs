@@ -27,7 +27,8 @@
 //! side of `b` (all but the two next to the first), the two end passes run with no box tests
 //! and no box refresh (bitwise the same result: the skipped tests could only have skipped
 //! passes that cut nothing). No buffer is zero-filled (`MaybeUninit` stacks written as they
-//! fill) and the edge labels are one bit mask. The intersection is the same set as with the passes in
+//! fill), the edge labels are one bit mask, and the boxes are taken by compare and select (no
+//! NaN fix-up per vertex), with the local copies in the same sweep. The intersection is the same set as with the passes in
 //! `b`'s order (the plain clip, `reference`), but its vertices come out in another order and
 //! rounding: results agree with it to rounding level, not bitwise (bounded by tests).
 
@@ -143,16 +144,31 @@ impl Clipper {
     }
 }
 
+/// Bounding box (lower and upper corner).
 #[inline]
 fn bbox(p: &[Vec2]) -> (Vec2, Vec2) {
-    let mut lo = p[0];
-    let mut hi = p[0];
-    for q in &p[1..] {
-        lo.x = lo.x.min(q.x);
-        lo.y = lo.y.min(q.y);
-        hi.x = hi.x.max(q.x);
-        hi.y = hi.y.max(q.y);
+    p[1..].iter().fold((p[0], p[0]), |bx, &q| widen(bx, q))
+}
+
+/// [`bbox`] of `p`, writing `p - o` into `local` on the way (one sweep).
+#[inline(always)]
+fn bbox_and_local(p: &[Vec2], o: Vec2, local: &mut [MaybeUninit<Vec2>]) -> (Vec2, Vec2) {
+    let mut bx = (p[0], p[0]);
+    for (slot, &q) in local.iter_mut().zip(p) {
+        slot.write(q - o);
+        bx = widen(bx, q);
     }
+    bx
+}
+
+/// The box (lo, hi) widened to take in `q`, by compare and select: one `minpd` / `maxpd` each,
+/// where `f64::min` / `max` add a NaN fix-up to every step of the chain. A NaN coordinate is
+/// never taken (unless it is the start); only comparisons and differences of the box are used,
+/// so the sign of a zero corner does not matter.
+#[inline(always)]
+fn widen((lo, hi): (Vec2, Vec2), q: Vec2) -> (Vec2, Vec2) {
+    let lo = Vec2::new(if q.x < lo.x { q.x } else { lo.x }, if q.y < lo.y { q.y } else { lo.y });
+    let hi = Vec2::new(if q.x > hi.x { q.x } else { hi.x }, if q.y > hi.y { q.y } else { hi.y });
     (lo, hi)
 }
 
@@ -314,24 +330,18 @@ fn clip_overlap(a: &[Vec2], centroid_a: Vec2, b: &[Vec2], centroid_b: Vec2, sliv
     if !(3..=MAX_VERTICES).contains(&na) || !(3..=MAX_VERTICES).contains(&nb) {
         return None;
     }
-    let (alo, ahi) = bbox(a);
-    let (blo, bhi) = bbox(b);
+    // World boxes and local copies in one sweep per polygon (both fit: na, nb <= MAX_VERTICES
+    // <= CAP, checked above; the copies are wasted on a pair the boxes reject).
+    let o = a[0];
+    let mut clip = Clipper { bufs: [Buf::new(), Buf::new()], cur: 0, s: [const { MaybeUninit::uninit() }; CAP] };
+    let (alo, ahi) = bbox_and_local(a, o, &mut clip.bufs[0].p.buf);
+    clip.bufs[0].p.n = na;
+    let mut lb_buf: Stack<Vec2, MAX_VERTICES> = Stack::new();
+    let (blo, bhi) = bbox_and_local(b, o, &mut lb_buf.buf);
+    lb_buf.n = nb;
     if ahi.x <= blo.x || bhi.x <= alo.x || ahi.y <= blo.y || bhi.y <= alo.y {
         return None;
     }
-
-    // Local copies (both fit: na, nb <= MAX_VERTICES <= CAP, checked above).
-    let o = a[0];
-    let mut clip = Clipper { bufs: [Buf::new(), Buf::new()], cur: 0, s: [const { MaybeUninit::uninit() }; CAP] };
-    for (slot, &p) in clip.bufs[0].p.buf.iter_mut().zip(a) {
-        slot.write(p - o);
-    }
-    clip.bufs[0].p.n = na;
-    let mut lb_buf: Stack<Vec2, MAX_VERTICES> = Stack::new();
-    for (slot, &p) in lb_buf.buf.iter_mut().zip(b) {
-        slot.write(p - o);
-    }
-    lb_buf.n = nb;
     let lb = lb_buf.as_slice();
     let extent = (ahi.x.max(bhi.x) - alo.x.min(blo.x)) + (ahi.y.max(bhi.y) - alo.y.min(blo.y));
     let first = facing_side(lb, centroid_a - o);

@@ -495,3 +495,24 @@ fn sliver_shortcut_changes_no_bit() {
     println!("compared {compared}, shortcut with 0/1/2 cutting end passes: {cuts:?}");
     assert!(cuts.iter().all(|&k| k > 500), "shortcut paths not all exercised: {cuts:?}");
 }
+
+/// The compare-and-select box is the box of `f64::min` / `max` (finite input), and the local
+/// copies written on the way are `p - o`.
+#[test]
+fn box_by_select_is_the_min_max_box() {
+    let mut rng = crate::geometry::rng::SplitMix64::new(23);
+    for _ in 0..2000 {
+        let n = 3 + (rng.next_u64() % 22) as usize;
+        let p: Vec<Vec2> = (0..n).map(|_| Vec2::new(rng.next_f64() * 2e3 - 1e3, rng.next_f64() - 0.5)).collect();
+        let lo = p.iter().fold(Vec2::new(f64::INFINITY, f64::INFINITY), |m, q| Vec2::new(m.x.min(q.x), m.y.min(q.y)));
+        let hi = p.iter().fold(Vec2::new(-f64::INFINITY, -f64::INFINITY), |m, q| Vec2::new(m.x.max(q.x), m.y.max(q.y)));
+        assert_eq!(bbox(&p), (lo, hi));
+        let o = p[0];
+        let mut local = [const { MaybeUninit::<Vec2>::uninit() }; MAX_VERTICES];
+        assert_eq!(bbox_and_local(&p, o, &mut local), (lo, hi));
+        for (k, q) in p.iter().enumerate() {
+            // SAFETY: slots 0..n were written by bbox_and_local.
+            assert_eq!(unsafe { local[k].assume_init() }, *q - o);
+        }
+    }
+}
