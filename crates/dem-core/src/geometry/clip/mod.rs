@@ -28,9 +28,10 @@
 //! and no box refresh (bitwise the same result: the skipped tests could only have skipped
 //! passes that cut nothing). No buffer is zero-filled (`MaybeUninit` stacks written as they
 //! fill), the edge labels are one bit mask, and the boxes are taken by compare and select (no
-//! NaN fix-up per vertex), with the local copies in the same sweep. The intersection is the same set as with the passes in
-//! `b`'s order (the plain clip, `reference`), but its vertices come out in another order and
-//! rounding: results agree with it to rounding level, not bitwise (bounded by tests).
+//! NaN fix-up per vertex), with the local copies in the same sweep. The intersection is the
+//! same set as with the passes in `b`'s order (the plain clip, `reference`), but its vertices
+//! come out in another order and rounding: results agree with it to rounding level, not
+//! bitwise (bounded by tests).
 
 use std::mem::MaybeUninit;
 
@@ -390,21 +391,18 @@ fn clip_overlap(a: &[Vec2], centroid_a: Vec2, b: &[Vec2], centroid_b: Vec2, sliv
                     m = step(m);
                 }
                 if far_clear {
-                    #[cfg(test)]
-                    let mut cuts = 0;
+                    let mut cuts = 0; // for the tests: which cases the shortcut met
                     for side in [k, prev] {
                         if clip.pass(line(side)) {
                             if clip.polygon().len() < 3 {
                                 return None;
                             }
-                            #[cfg(test)]
-                            {
-                                cuts += 1;
-                            }
+                            cuts += 1;
                         }
                     }
                     #[cfg(test)]
                     tests::note_sliver_shortcut(cuts);
+                    let _ = cuts;
                     break;
                 }
             }
