@@ -181,7 +181,8 @@ impl LeakoffSolver {
             self.factorizations += 1;
             self.diffusion = Some((nodes, factor, shift));
         }
-        let Some((nodes, factor, _)) = &self.diffusion else { unreachable!("set just above") };
+        let (nodes, factor, _) =
+            self.diffusion.as_ref().ok_or_else(|| DemError::Solver("transient pore-pressure factor missing".into()))?;
         let b: Vec<f64> =
             nodes.free.iter().zip(&nodes.fluid_neighbours).map(|(&p, &nf)| shift * excess[p] + boundary_excess * nf).collect();
         let mut x = b.clone();
