@@ -330,25 +330,24 @@ impl Simulation {
             self.state.leakoff_loops = loops;
         }
         // (h k / mu) (p - p_res) G in this order: the steady rate is bitwise what it always was.
+        let darcy = p.thickness * p.permeability / p.viscosity;
+        let excess = self.state.pressure - p.reservoir_pressure;
+        let dt = p.dt;
         self.state.q_lost = if p.pore_storage > 0.0 {
-            let flux = self.advance_pore_pressure(ticks)?;
-            let p = &self.model.params;
-            p.thickness * p.permeability / p.viscosity * flux
+            darcy * self.advance_pore_pressure(excess, ticks)?
         } else {
-            p.thickness * p.permeability / p.viscosity * (self.state.pressure - p.reservoir_pressure) * self.state.conductance
+            darcy * excess * self.state.conductance
         };
-        let p = &self.model.params;
-        self.state.lost_volume += self.state.q_lost * (ticks as f64 * p.dt);
+        self.state.lost_volume += self.state.q_lost * (ticks as f64 * dt);
         Ok(())
     }
 
     /// Transient leak-off: advances the pore pressure by whole `pore_time_step`s of the fluid
-    /// time passed (backward Euler, the fluid at the current pressure) and returns the flux out
-    /// of the fluid region at the current pressure, in units of `h k / mu` (Pa).
-    fn advance_pore_pressure(&mut self, ticks: u64) -> Result<f64> {
+    /// time passed (backward Euler, the fluid at `excess = p - p_res`) and returns the flux out
+    /// of the fluid region at that pressure, in units of `h k / mu` (Pa).
+    fn advance_pore_pressure(&mut self, excess: f64, ticks: u64) -> Result<f64> {
         let Some(solver) = self.leakoff.as_mut() else { return Ok(0.0) };
         let p = &self.model.params;
-        let excess = self.state.pressure - p.reservoir_pressure;
         if self.state.pore_excess.is_empty() {
             self.state.pore_excess = vec![0.0; solver.grid().len()];
         }
