@@ -125,6 +125,7 @@ class Config(BaseModel):
     leakoff_every: int = _core("leakoff_every")
     pore_storage: float = _core("pore_storage")
     pore_time_step: float = _core("pore_time_step")
+    well_wall: Literal["open", "sealed"] = _core("well_wall")
     # --- numerics and stopping
     dt: float = _core("dt")
     force_dt: bool = _core("force_dt")
@@ -211,7 +212,7 @@ TABLES: dict[str, tuple[str, ...]] = {
     "fluid": ("fluid_model", "p0", "injection_rate", "column_section", "fluid_density", "gravity",
               "hole"),
     "leakoff": ("leakoff", "permeability", "viscosity", "reservoir_pressure", "leakoff_spacing",
-                "leakoff_every", "pore_storage", "pore_time_step"),
+                "leakoff_every", "pore_storage", "pore_time_step", "well_wall"),
     "run": ("dt", "force_dt", "neighbor_skin", "t_end", "stop_at_equilibrium",
             "equilibrium_window", "equilibrium_tolerance", "target_volume",
             "stop_at_breakthrough", "loading", "quasi_static_max_speedup",

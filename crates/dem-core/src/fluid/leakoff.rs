@@ -9,7 +9,10 @@
 //! - the problem is linear in `p - p_res`, so only the unit problem (u = 1 on fluid nodes, 0 on the
 //!   outer boundary) is solved; it is re-factorized only when the set of fluid nodes changes;
 //! - 5-point Laplacian, sparse Cholesky from faer (simplicial), residual checked after each solve;
-//! - conductance G = sum over grid links fluid->free of (1 - u_free); dV_lost/dt = h (k/mu) (p - p_res) G.
+//! - conductance G = sum over grid links fluid->free of (1 - u_free); dV_lost/dt = h (k/mu) (p - p_res) G;
+//! - a sealed wall ([`LeakoffSolver::seal`], the well's wall with `well_wall = "sealed"`) is a set
+//!   of nodes no flux enters: they are neither fluid (Dirichlet) nor unknowns, and a link to one
+//!   is dropped from the stencil (Neumann) and from every flux sum.
 //!
 //! Details settled here:
 //! - outer-boundary nodes take precedence over fluid nodes: a rasterized fluid node that lies on
@@ -97,6 +100,8 @@ pub struct LeakoffSolver {
     outer: Vec<bool>,
     /// Current fluid nodes (never an outer node).
     fluid: Vec<bool>,
+    /// Impermeable nodes (the sealed well's wall), all false unless [`LeakoffSolver::seal`]ed.
+    sealed: Vec<bool>,
     field: Vec<f64>,
     conductance: f64,
     outer_flux: f64,
@@ -119,6 +124,7 @@ impl LeakoffSolver {
             grid,
             outer,
             fluid: vec![false; n],
+            sealed: vec![false; n],
             field: vec![0.0; n],
             conductance: 0.0,
             outer_flux: 0.0,
@@ -142,6 +148,7 @@ impl LeakoffSolver {
             &self.grid,
             &self.outer,
             &mask,
+            &self.sealed,
             SupernodalThreshold::FORCE_SIMPLICIAL,
         )?;
         if sol.factorized {
@@ -152,10 +159,54 @@ impl LeakoffSolver {
         self.loss_links = None;
         self.field = sol.field;
         self.residual = sol.residual;
-        let (g, q) = fluxes(&self.grid, &self.outer, &self.fluid, &self.field, 1.0);
+        let (g, q) = fluxes(&self.grid, &self.outer, &self.fluid, &self.sealed, &self.field, 1.0);
         self.conductance = g;
         self.outer_flux = q;
         Ok(true)
+    }
+    /// Seals the wall of the closed loop `wall` (the well): the nodes it rasterizes to, the ring
+    /// of their grid neighbours (so that the wall's small elastic motion never uncovers an open
+    /// node) and any pocket this encloses let no flux through. Outer nodes are never sealed.
+    /// The next [`LeakoffSolver::update`] solves again.
+    pub fn seal(&mut self, wall: &[Vec2]) -> Result<()> {
+        let inside = rasterize_fluid(&self.grid, &[wall.to_vec()])?;
+        let mut sealed = inside.clone();
+        for p in (0..self.grid.len()).filter(|&p| inside[p]) {
+            for q in neighbours(&self.grid, p) {
+                sealed[q] = true;
+            }
+        }
+        for (s, &o) in sealed.iter_mut().zip(&self.outer) {
+            *s &= !o;
+        }
+        // Nodes the outer boundary cannot reach without crossing the seal are sealed too: a pocket
+        // of unknowns with only sealed links around it would make the matrix singular.
+        let mut reached = self.outer.clone();
+        let mut stack: Vec<usize> = (0..self.grid.len()).filter(|&p| self.outer[p]).collect();
+        while let Some(p) = stack.pop() {
+            for q in neighbours(&self.grid, p) {
+                if !reached[q] && !sealed[q] {
+                    reached[q] = true;
+                    stack.push(q);
+                }
+            }
+        }
+        for (s, &r) in sealed.iter_mut().zip(&reached) {
+            *s |= !r;
+        }
+        self.sealed = sealed;
+        self.fluid.fill(false);
+        self.diffusion = None;
+        self.loss_links = None;
+        Ok(())
+    }
+    /// Sealed nodes per node, row-major (all false unless [`LeakoffSolver::seal`]ed).
+    pub fn sealed_mask(&self) -> &[bool] {
+        &self.sealed
+    }
+    /// Whether [`LeakoffSolver::seal`] was called.
+    pub fn is_sealed(&self) -> bool {
+        self.sealed.iter().any(|&s| s)
     }
     /// One backward-Euler step of the transient pore pressure (docs/MODEL.md §9, "Transient
     /// leak-off"): `excess` (pore pressure above `p_res` at every node, row-major) goes from
@@ -176,7 +227,7 @@ impl LeakoffSolver {
             )));
         }
         if !matches!(&self.diffusion, Some((_, _, s)) if *s == shift) {
-            let nodes = FreeNodes::new(&self.grid, &self.outer, &self.fluid);
+            let nodes = FreeNodes::new(&self.grid, &self.outer, &self.fluid, &self.sealed);
             let factor = Factor::new(nodes.len(), &nodes.matrix(self.grid.nx, shift), SupernodalThreshold::FORCE_SIMPLICIAL)?;
             self.factorizations += 1;
             self.diffusion = Some((nodes, factor, shift));
@@ -215,7 +266,7 @@ impl LeakoffSolver {
     /// `boundary_excess`, and into the outer boundary, in units of `h (k/mu)` (Pa):
     /// `dV_lost/dt = h (k/mu) * .0`. One pass over the grid.
     pub fn transient_flux(&self, excess: &[f64], boundary_excess: f64) -> (f64, f64) {
-        fluxes(&self.grid, &self.outer, &self.fluid, excess, boundary_excess)
+        fluxes(&self.grid, &self.outer, &self.fluid, &self.sealed, excess, boundary_excess)
     }
     /// The flux out of the fluid region of [`LeakoffSolver::transient_flux`] for the field of the
     /// last [`LeakoffSolver::advance_pore_pressure`], at any fluid pressure without a pass over
@@ -223,7 +274,8 @@ impl LeakoffSolver {
     /// over their far ends, both kept until the fluid nodes or the field change (the step
     /// calls this every time the pressure moves).
     pub fn transient_loss(&mut self, excess: &[f64], boundary_excess: f64) -> f64 {
-        let (links, far_field) = *self.loss_links.get_or_insert_with(|| fluid_links(&self.grid, &self.fluid, excess));
+        let (grid, fluid, sealed) = (&self.grid, &self.fluid, &self.sealed);
+        let (links, far_field) = *self.loss_links.get_or_insert_with(|| fluid_links(grid, fluid, sealed, excess));
         boundary_excess * links - far_field
     }
     /// Geometric conductance G of the unit problem (flux out of the fluid region).
@@ -479,10 +531,11 @@ fn solve_unit(
     grid: &Grid,
     outer: &[bool],
     fluid: &[bool],
+    sealed: &[bool],
     threshold: SupernodalThreshold,
 ) -> Result<Solved> {
     let mut field: Vec<f64> = fluid.iter().map(|&f| if f { 1.0 } else { 0.0 }).collect();
-    let nodes = FreeNodes::new(grid, outer, fluid);
+    let nodes = FreeNodes::new(grid, outer, fluid, sealed);
     let m = nodes.len();
     let b = &nodes.fluid_neighbours;
     let bnorm = b.iter().fold(0.0_f64, |acc, v| acc.max(v.abs()));
@@ -516,19 +569,22 @@ fn neighbours(grid: &Grid, p: usize) -> impl Iterator<Item = usize> {
         .filter_map(|(inside, q)| inside.then_some(q))
 }
 
-/// (G, outer flux): G = sum over links fluid -> non-fluid of (boundary - u) (the unit problem:
-/// boundary = 1); outer flux = sum over links non-outer -> outer of u. Fixed summation order
-/// (deterministic).
-fn fluxes(grid: &Grid, outer: &[bool], fluid: &[bool], field: &[f64], boundary: f64) -> (f64, f64) {
+/// (G, outer flux): G = sum over links open fluid -> open non-fluid of (boundary - u) (the unit
+/// problem: boundary = 1); outer flux = sum over links open non-outer -> outer of u; links to or
+/// from a sealed node carry nothing. Fixed summation order (deterministic).
+fn fluxes(grid: &Grid, outer: &[bool], fluid: &[bool], sealed: &[bool], field: &[f64], boundary: f64) -> (f64, f64) {
     let mut g = 0.0;
     let mut q = 0.0;
     for p in 0..grid.len() {
+        if sealed[p] {
+            continue;
+        }
         if fluid[p] {
-            for r in neighbours(grid, p).filter(|&r| !fluid[r]) {
+            for r in neighbours(grid, p).filter(|&r| !fluid[r] && !sealed[r]) {
                 g += boundary - field[r];
             }
         } else if outer[p] {
-            for r in neighbours(grid, p).filter(|&r| !outer[r]) {
+            for r in neighbours(grid, p).filter(|&r| !outer[r] && !sealed[r]) {
                 q += field[r];
             }
         }
@@ -538,10 +594,10 @@ fn fluxes(grid: &Grid, outer: &[bool], fluid: &[bool], field: &[f64], boundary: 
 
 /// (number of links fluid -> non-fluid, sum of `field` over their far ends), in the order of
 /// [`fluxes`]: the flux out of the fluid region is `boundary * links - sum`.
-fn fluid_links(grid: &Grid, fluid: &[bool], field: &[f64]) -> (f64, f64) {
+fn fluid_links(grid: &Grid, fluid: &[bool], sealed: &[bool], field: &[f64]) -> (f64, f64) {
     let (mut links, mut sum) = (0.0, 0.0);
-    for p in (0..grid.len()).filter(|&p| fluid[p]) {
-        for r in neighbours(grid, p).filter(|&r| !fluid[r]) {
+    for p in (0..grid.len()).filter(|&p| fluid[p] && !sealed[p]) {
+        for r in neighbours(grid, p).filter(|&r| !fluid[r] && !sealed[r]) {
             links += 1.0;
             sum += field[r];
         }
@@ -553,3 +609,5 @@ fn fluid_links(grid: &Grid, fluid: &[bool], field: &[f64]) -> (f64, f64) {
 mod tests;
 #[cfg(test)]
 mod tests_transient;
+#[cfg(test)]
+mod tests_sealed;

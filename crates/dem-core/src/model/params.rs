@@ -122,6 +122,32 @@ impl Boundary {
     }
 }
 
+/// Whether the well's own wall leaks (docs/MODEL.md §9, "The well's wall").
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum WellWall {
+    /// The hole's wall is rock like the fracture faces and leaks by Eq. (13) (the paper).
+    Open,
+    /// The hole's wall does not leak (a cased and cemented, or a mud-caked, well): only the faces
+    /// that breaking opened lose fluid.
+    Sealed,
+}
+
+impl WellWall {
+    pub fn parse(name: &str) -> Result<Self> {
+        match name {
+            "open" => Ok(WellWall::Open),
+            "sealed" => Ok(WellWall::Sealed),
+            other => Err(DemError::param("well_wall", format!("must be open or sealed; got {other:?}"))),
+        }
+    }
+    pub fn name(self) -> &'static str {
+        match self {
+            WellWall::Open => "open",
+            WellWall::Sealed => "sealed",
+        }
+    }
+}
+
 /// How the fluid clock advances against the mechanical step (docs/MODEL.md §11).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Loading {
@@ -259,6 +285,8 @@ pub struct Params {
     pub pore_storage: f64,
     /// Fluid-time step of the transient pore-pressure solve (s), backward Euler.
     pub pore_time_step: f64,
+    /// Whether the hole's wall leaks or only the faces opened by breaking.
+    pub well_wall: WellWall,
     // numerics and stopping
     /// Time step (s).
     pub dt: f64,
@@ -330,6 +358,7 @@ impl Default for Params {
             leakoff_spacing: 1.0,
             leakoff_every: 100,
             pore_storage: 0.0,
+            well_wall: WellWall::Open,
             pore_time_step: 1.0,
             dt: 1e-4,
             force_dt: false,

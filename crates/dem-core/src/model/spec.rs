@@ -109,6 +109,9 @@ pub const PARAM_SPEC: &[ParamSpec] = &[
         "Pore storage phi c_t (porosity x total compressibility); 0 = incompressible, steady Laplace Eq. (12) (the paper); \
          > 0 = transient leak-off, storage dp/dt = (k/mu) laplacian p (docs/MODEL.md §9)"),
     spec!(pore_time_step, "s", POSITIVE, "Fluid-time step of the transient pore-pressure solve (backward Euler), pore_storage > 0"),
+    spec!(well_wall, "-", Domain::Choice(&["open", "sealed"]),
+        "Whether the hole's wall leaks: open (it is rock like the fracture faces, the paper) or sealed (a cased \
+         and cemented or mud-caked well: only the faces opened by breaking lose fluid; docs/MODEL.md §9)"),
     // numerics and stopping
     spec!(dt, "s", POSITIVE, "Time step"),
     spec!(force_dt, "-", Domain::Flag, "Accept a dt above the critical time step estimate"),

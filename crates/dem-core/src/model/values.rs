@@ -1,7 +1,7 @@
 //! Parameters by name: the one table that maps config names to [`Params`] fields, used by the
 //! Python bindings (dict -> Params) and by checkpoints (Params -> text -> Params).
 
-use super::params::{BondRestState, Boundary, ContactLaw, FluidModel, Loading, Params, ThresholdDistribution};
+use super::params::{BondRestState, Boundary, ContactLaw, FluidModel, Loading, Params, ThresholdDistribution, WellWall};
 use crate::codec::{corrupt, Reader, Writer};
 use crate::error::{DemError, Result};
 
@@ -70,7 +70,8 @@ impl Params {
             ("bond_rest_state", Value::Str(s)) => self.bond_rest_state = BondRestState::parse(s)?,
             ("loading", Value::Str(s)) => self.loading = Loading::parse(s)?,
             ("boundary", Value::Str(s)) => self.boundary = Boundary::parse(s)?,
-            ("threshold_distribution" | "bond_rest_state" | "loading" | "boundary", v) => {
+            ("well_wall", Value::Str(s)) => self.well_wall = WellWall::parse(s)?,
+            ("threshold_distribution" | "bond_rest_state" | "loading" | "boundary" | "well_wall", v) => {
                 return Err(DemError::param(name, format!("must be a string, got {v:?}")))
             }
             ("fluid_model", Value::Str(s)) => self.fluid_model = FluidModel::parse(s)?,
@@ -104,6 +105,7 @@ impl Params {
         out.push(("bond_rest_state", Value::Str(self.bond_rest_state.name().to_string())));
         out.push(("loading", Value::Str(self.loading.name().to_string())));
         out.push(("boundary", Value::Str(self.boundary.name().to_string())));
+        out.push(("well_wall", Value::Str(self.well_wall.name().to_string())));
         out.push(("contact_law", Value::Str(self.contact_law.name().to_string())));
         out.push(("fluid_model", Value::Str(self.fluid_model.name().to_string())));
         out.push(("hole", self.hole.map_or(Value::Null, Value::Point)));

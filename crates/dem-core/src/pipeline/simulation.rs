@@ -35,7 +35,7 @@ use crate::fluid::pressure::pressure;
 use crate::fluid::region::FluidRegion;
 use crate::geometry::voronoi::{self, Tessellation};
 use crate::geometry::{segments_cross, Vec2};
-use crate::model::{BondRestState, FluidModel, Model, Params};
+use crate::model::{BondRestState, FluidModel, Model, Params, WellWall};
 pub use crate::physics::breaking::BreakEvent;
 use crate::physics::breaking::break_beams;
 use crate::physics::stability::critical_time_step;
@@ -496,6 +496,7 @@ impl Simulation {
         self.region.initial_area = self.region.area;
         self.state.fracture_volume = 0.0;
         self.state.pressure = pressure(&m.params, 0.0, 0.0, 0.0);
+        self.seal_well()?;
         // The hole's neighbours lost their partner: rebuild the neighbour list.
         self.neighbors = NeighborList::new(self.neighbors.skin);
         self.state.forces_stale = true;
@@ -592,8 +593,21 @@ impl Simulation {
         Some((field, solver.grid()))
     }
 
+    /// Seals the well's wall on the leak-off grid when `well_wall = "sealed"`: the outline of the
+    /// polygon removed at t = 0, which stays where it was cut (docs/MODEL.md §9).
+    fn seal_well(&mut self) -> Result<()> {
+        if self.model.params.well_wall != WellWall::Sealed {
+            return Ok(());
+        }
+        if let (Some(solver), Some(hole)) = (self.leakoff.as_mut(), self.region.hole) {
+            solver.seal(self.model.bodies.vertices(hole))?;
+        }
+        Ok(())
+    }
+
     /// Restores the leak-off solver from the loops it was last rasterized from.
     pub(crate) fn refresh_leakoff(&mut self) -> Result<()> {
+        self.seal_well()?;
         if let Some(solver) = self.leakoff.as_mut() {
             if !self.state.leakoff_loops.is_empty() {
                 solver.update(&self.state.leakoff_loops)?;

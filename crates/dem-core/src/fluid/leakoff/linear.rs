@@ -1,5 +1,6 @@
 //! The linear algebra shared by the steady (unit) and the transient pore-pressure problems:
-//! the free nodes of the grid, the 5-point matrix `(4 + shift) I - neighbours` on them, its
+//! the free nodes of the grid, the 5-point matrix `(4 + shift) I - neighbours` on them (less on
+//! the diagonal next to a sealed node), its
 //! sparse Cholesky factor (faer, AMD ordering) and the residual checked from the stencil.
 
 use super::Grid;
@@ -17,42 +18,48 @@ use faer::{Conj, MatMut, Par, Side};
 /// No free-node index (a fluid or outer node).
 pub(super) const NONE: usize = usize::MAX;
 
-/// The unknowns: nodes neither fluid nor outer, numbered in node order.
+/// The unknowns: nodes neither fluid nor outer nor sealed, numbered in node order.
 pub(super) struct FreeNodes {
     /// Node index of each unknown.
     pub free: Vec<usize>,
     /// Unknown of each node, or [`NONE`].
     pub index: Vec<usize>,
-    /// Number of fluid neighbours of each unknown (the unit right-hand side).
+    /// Number of open (not sealed) fluid neighbours of each unknown (the unit right-hand side).
     pub fluid_neighbours: Vec<f64>,
+    /// Diagonal of the Laplacian: 4 minus the sealed neighbours (no flux crosses a link to a
+    /// sealed node: the Neumann condition of an impermeable wall).
+    pub diagonal: Vec<f64>,
 }
 
 impl FreeNodes {
-    pub fn new(grid: &Grid, outer: &[bool], fluid: &[bool]) -> FreeNodes {
+    pub fn new(grid: &Grid, outer: &[bool], fluid: &[bool], sealed: &[bool]) -> FreeNodes {
         let (nx, n) = (grid.nx, grid.len());
         let mut index = vec![NONE; n];
         let mut free = Vec::new();
         for p in 0..n {
-            if !fluid[p] && !outer[p] {
+            if !fluid[p] && !outer[p] && !sealed[p] {
                 index[p] = free.len();
                 free.push(p);
             }
         }
         // A free node is never on the domain edge (edge nodes are outer), so p +- 1, p +- nx exist.
+        let around = |p: usize| [p - 1, p + 1, p - nx, p + nx];
         let fluid_neighbours =
-            free.iter().map(|&p| [p - 1, p + 1, p - nx, p + nx].iter().filter(|&&q| fluid[q]).count() as f64).collect();
-        FreeNodes { free, index, fluid_neighbours }
+            free.iter().map(|&p| around(p).iter().filter(|&&q| fluid[q] && !sealed[q]).count() as f64).collect();
+        let diagonal = free.iter().map(|&p| 4.0 - around(p).iter().filter(|&&q| sealed[q]).count() as f64).collect();
+        FreeNodes { free, index, fluid_neighbours, diagonal }
     }
 
     pub fn len(&self) -> usize {
         self.free.len()
     }
 
-    /// Lower triangle of `(4 + shift) I - (free neighbours)`: SPD for `shift >= 0`.
+    /// Lower triangle of `(diagonal + shift) I - (free neighbours)`: SPD for `shift >= 0` as long
+    /// as every connected set of free nodes touches a fluid or outer node (see `seal`).
     pub fn matrix(&self, nx: usize, shift: f64) -> Vec<Triplet<usize, usize, f64>> {
         let mut trips = Vec::with_capacity(3 * self.len());
         for (k, &p) in self.free.iter().enumerate() {
-            trips.push(Triplet::new(k, k, 4.0 + shift));
+            trips.push(Triplet::new(k, k, self.diagonal[k] + shift));
             // lower triangle: neighbours with a smaller free index (left and below)
             for q in [p - 1, p - nx] {
                 if self.index[q] != NONE {
@@ -63,11 +70,11 @@ impl FreeNodes {
         trips
     }
 
-    /// `max |(4 + shift) x - (free neighbours of x) - b|` from the stencil itself (NaN-propagating).
+    /// `max |(diagonal + shift) x - (free neighbours of x) - b|` from the stencil itself (NaN-propagating).
     pub fn residual(&self, nx: usize, shift: f64, x: &[f64], b: &[f64]) -> f64 {
         let mut rmax = 0.0_f64;
         for (k, &p) in self.free.iter().enumerate() {
-            let mut ax = (4.0 + shift) * x[k];
+            let mut ax = (self.diagonal[k] + shift) * x[k];
             for q in [p - 1, p + 1, p - nx, p + nx] {
                 if self.index[q] != NONE {
                     ax -= x[self.index[q]];

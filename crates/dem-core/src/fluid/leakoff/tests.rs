@@ -298,7 +298,7 @@ fn leakoff_timings() {
             let mut tt = [0.0; 3];
             for _ in 0..5 {
                 let t = Instant::now();
-                let r = solve_unit(&g, &outer, &fluid, thr).unwrap();
+                let r = solve_unit(&g, &outer, &fluid, &vec![false; fluid.len()], thr).unwrap();
                 best = best.min(t.elapsed().as_secs_f64());
                 info = (r.residual, r.simplicial, r.l_nnz);
                 tt = r.times;
