@@ -516,3 +516,61 @@ fn box_by_select_is_the_min_max_box() {
         }
     }
 }
+
+#[test]
+fn lockstep_pairs_change_no_bit() {
+    // Pairs of every kind (pushed and sheared neighbours, side-by-side rectangles, deep random
+    // pairs, the candidate pairs of a running rock) next to each other, so that the two lanes of
+    // `overlap_pair` meet every mix of paths (rejected, shortcut, general loop, no area).
+    let mut pairs: Vec<(Vec<Vec2>, Vec<Vec2>)> = Vec::new();
+    let mut rng = crate::geometry::rng::SplitMix64::new(23);
+    for trial in 0..5000 {
+        let scale = [1.0, 1e3, 1e5][trial % 3];
+        let at = Vec2::new((rng.next_f64() - 0.5) * scale, (rng.next_f64() - 0.5) * scale);
+        let (a, b) = neighbours(at);
+        let n = outward_normal(&a);
+        let side = (a[2] - a[1]).norm();
+        let m = a[1] + (a[2] - a[1]) * rng.next_f64();
+        let d = (if rng.next_f64() < 0.8 { -1.0 } else { 1.0 }) * 10f64.powf(-15.0 + 12.0 * rng.next_f64());
+        let turn = (rng.next_f64() - 0.5) * 10.0 * d.abs() / side * [0.0, 0.1, 1.0][trial % 3];
+        let mut bp = shift(&rotate_about(&b, m, turn), n * d);
+        if trial % 7 == 0 {
+            let k = if trial % 2 == 0 { 0 } else { 3 };
+            bp[k] -= n * (2.0 * d.abs());
+        }
+        pairs.push((a, bp));
+        let h = 0.5 + rng.next_f64();
+        let rb = rect(at.x + 1.0 + d, at.y, at.x + 2.0 + d, at.y + h);
+        pairs.push((rect(at.x, at.y, at.x + 1.0, at.y + h), rb));
+        let pa = regular(4 + (rng.next_u64() % 9) as usize, 1.0, at, rng.next_f64());
+        let off = Vec2::new(rng.next_f64() * 3.0 - 1.5, rng.next_f64() * 3.0 - 1.5);
+        let pb = regular(4 + (rng.next_u64() % 9) as usize, 0.3 + rng.next_f64(), at + off, rng.next_f64());
+        pairs.push((pa, pb));
+    }
+    use crate::{Params, Simulation};
+    let mut sim = Simulation::from_lattice(Params::tectonic_benchmark(), 10, 10, 4.8, 1.0, 3).unwrap();
+    for _ in 0..3 {
+        sim.step(300).unwrap();
+        let bodies = &sim.model.bodies;
+        for &(i, j) in &sim.neighbors.pairs {
+            pairs.push((bodies.vertices(i).to_vec(), bodies.vertices(j).to_vec()));
+        }
+    }
+    // Shuffled, so that neighbouring lanes take different paths.
+    for k in (1..pairs.len()).rev() {
+        pairs.swap(k, (rng.next_u64() % (k as u64 + 1)) as usize);
+    }
+    let mut compared = 0usize;
+    for w in pairs.windows(2) {
+        let lane = |k: usize| (&w[k].0[..], c(&w[k].0), &w[k].1[..], c(&w[k].1));
+        let (p, q) = (lane(0), lane(1));
+        let [x, y] = overlap_pair(p, q);
+        for (got, (a, ca, b, cb)) in [(x, p), (y, q)] {
+            let one = overlap(a, ca, b, cb);
+            assert_eq!(overlap_bits(&got), overlap_bits(&one), "{got:?} vs {one:?}");
+            compared += 1;
+        }
+    }
+    println!("compared {compared}");
+    assert!(compared > 20000);
+}
