@@ -11,7 +11,7 @@
 //! polygons that are not neighbours): for the face contact of neighbours, where the chord is
 //! that side, it is exactly Eq. (5).
 
-use crate::geometry::clip::{overlap, Overlap};
+use crate::geometry::clip::overlap;
 use crate::geometry::Vec2;
 use crate::model::params::ContactLaw;
 
@@ -54,12 +54,7 @@ pub fn overlap_repulsion(
     reference_length: f64,
     law: ContactLaw,
 ) -> Option<ContactResponse> {
-    overlap(a, centroid_a, b, centroid_b).map(|ov| repulsion_of(&ov, stiffness, reference_length, law))
-}
-
-/// The repulsion of an overlap found by the clip (see [`overlap_repulsion`]).
-#[inline]
-pub fn repulsion_of(ov: &Overlap, stiffness: f64, reference_length: f64, law: ContactLaw) -> ContactResponse {
+    let ov = overlap(a, centroid_a, b, centroid_b)?;
     // max(|q - p|, sqrt(A)) with one square root: sqrt is monotone and correctly rounded, so
     // comparing the squares first picks bitwise the same value.
     let chord2 = match ov.chord {
@@ -77,7 +72,7 @@ pub fn repulsion_of(ov: &Overlap, stiffness: f64, reference_length: f64, law: Co
             0.5 * stiffness * ov.area * ov.area / reference_length,
         ),
     };
-    ContactResponse { force_on_second: ov.normal * magnitude, point: ov.contact_point, area: ov.area, energy }
+    Some(ContactResponse { force_on_second: ov.normal * magnitude, point: ov.contact_point, area: ov.area, energy })
 }
 
 /// `L_c` of Eq. (5) for equal-area radii `r_i`, `r_j` (infinite radius for a border element).

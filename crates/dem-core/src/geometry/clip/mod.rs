@@ -36,7 +36,6 @@
 use std::mem::MaybeUninit;
 
 use super::Vec2;
-pub use lockstep::Pair;
 
 /// Largest number of vertices a polygon may have.
 pub const MAX_VERTICES: usize = 24;
@@ -96,6 +95,10 @@ struct Buf {
 }
 
 impl Buf {
+    #[inline(always)]
+    fn new() -> Self {
+        Buf { p: Stack::new(), on_b: 0 }
+    }
     #[inline(always)]
     fn len(&self) -> usize {
         self.p.n
@@ -318,22 +321,129 @@ fn bounding_box(p: &[Vec2]) -> (Vec2, f64, f64) {
 ///
 /// Polygons with fewer than 3 or more than [`MAX_VERTICES`] vertices give `None`.
 pub fn overlap(a: &[Vec2], centroid_a: Vec2, b: &[Vec2], centroid_b: Vec2) -> Option<Overlap> {
-    let [ov] = lockstep::clip_lanes([(a, centroid_a, b, centroid_b)], true);
-    ov
-}
-
-/// [`overlap`] of two independent pairs `(a, centroid_a, b, centroid_b)`, clipped in lockstep so
-/// that the dependent divisions of one overlap with the other's: bitwise the same results as two
-/// calls of [`overlap`], in less time.
-pub fn overlap_pair(first: Pair<'_>, second: Pair<'_>) -> [Option<Overlap>; 2] {
-    lockstep::clip_lanes([first, second], true)
+    clip_overlap(a, centroid_a, b, centroid_b, true)
 }
 
 /// [`overlap`], with or without the sliver shortcut (the tests check that it changes no bit).
-#[cfg(test)]
+#[inline(always)]
 fn clip_overlap(a: &[Vec2], centroid_a: Vec2, b: &[Vec2], centroid_b: Vec2, sliver_shortcut: bool) -> Option<Overlap> {
-    let [ov] = lockstep::clip_lanes([(a, centroid_a, b, centroid_b)], sliver_shortcut);
-    ov
+    let (na, nb) = (a.len(), b.len());
+    if !(3..=MAX_VERTICES).contains(&na) || !(3..=MAX_VERTICES).contains(&nb) {
+        return None;
+    }
+    // World boxes and local copies in one sweep per polygon (both fit: na, nb <= MAX_VERTICES
+    // <= CAP, checked above; the copies are wasted on a pair the boxes reject).
+    let o = a[0];
+    let mut clip = Clipper { bufs: [Buf::new(), Buf::new()], cur: 0, s: [const { MaybeUninit::uninit() }; CAP] };
+    let (alo, ahi) = bbox_and_local(a, o, &mut clip.bufs[0].p.buf);
+    clip.bufs[0].p.n = na;
+    let mut lb_buf: Stack<Vec2, MAX_VERTICES> = Stack::new();
+    let (blo, bhi) = bbox_and_local(b, o, &mut lb_buf.buf);
+    lb_buf.n = nb;
+    if ahi.x <= blo.x || bhi.x <= alo.x || ahi.y <= blo.y || bhi.y <= alo.y {
+        return None;
+    }
+    let lb = lb_buf.as_slice();
+    let extent = (ahi.x.max(bhi.x) - alo.x.min(blo.x)) + (ahi.y.max(bhi.y) - alo.y.min(blo.y));
+    let first = facing_side(lb, centroid_a - o);
+    // A pass whose line has the current polygon's whole bounding box inside by more than the
+    // margin finds every vertex inside (the rounding of the box test and of the pass's own
+    // evaluation are far below it), so it is skipped unevaluated; the box is refreshed after
+    // every cut. a's local box is its world box minus o, exactly: rounding is monotone, so min
+    // and max commute with subtracting o.
+    let (llo, lhi) = (alo - o, ahi - o);
+    let (mut centre, mut hx, mut hy) = ((llo + lhi) * 0.5, 0.5 * (lhi.x - llo.x), 0.5 * (lhi.y - llo.y));
+    let line = |side: usize| {
+        let p0 = lb[side];
+        (p0, lb[if side + 1 == nb { 0 } else { side + 1 }] - p0)
+    };
+    let margin = SEPARATION_MARGIN * extent;
+    let step = |k: usize| if k + 1 == nb { 0 } else { k + 1 };
+    let box_inside = |(p0, e): (Vec2, Vec2), centre: Vec2, hx: f64, hy: f64| {
+        let (ex, ey) = (e.x.abs(), e.y.abs());
+        e.cross(centre - p0) - (ex * hy + ey * hx) > margin * (ex + ey)
+    };
+    let mut k = first;
+    for pass_no in 0..nb {
+        let side = k;
+        k = step(k);
+        let l = line(side);
+        if box_inside(l, centre, hx, hy) {
+            continue;
+        }
+        if clip.pass(l) {
+            if clip.polygon().len() < 3 {
+                return None;
+            }
+            (centre, hx, hy) = bounding_box(clip.polygon().p.as_slice());
+            if sliver_shortcut && pass_no == 0 {
+                // Sliver shortcut: when the box of what the first pass left is inside every
+                // side of b but the two next to `first`, only those two can cut, in the loop's
+                // order (first + 1, then first - 1): they are taken without box tests or box
+                // refreshes. Exact: later cuts only shrink the polygon (to rounding, far below
+                // the margin), so the far sides skip as they would after a refresh. One
+                // well-predicted branch replaces a chain of box tests and refreshes.
+                let prev = if first == 0 { nb - 1 } else { first - 1 };
+                let mut far_clear = true;
+                let mut m = step(k);
+                while m != prev {
+                    far_clear &= box_inside(line(m), centre, hx, hy);
+                    m = step(m);
+                }
+                if far_clear {
+                    let mut cuts = 0; // for the tests: which cases the shortcut met
+                    for side in [k, prev] {
+                        if clip.pass(line(side)) {
+                            if clip.polygon().len() < 3 {
+                                return None;
+                            }
+                            cuts += 1;
+                        }
+                    }
+                    #[cfg(test)]
+                    tests::note_sliver_shortcut(cuts);
+                    let _ = cuts;
+                    break;
+                }
+            }
+        }
+    }
+    let poly = clip.polygon();
+    let pts = poly.p.as_slice();
+    let n = pts.len();
+
+    // Shoelace area and centroid, relative to the first clipped vertex (still local).
+    let q0 = pts[0];
+    let (mut a2, mut cx, mut cy) = (0.0, 0.0, 0.0);
+    for i in 1..n - 1 {
+        let p = pts[i] - q0;
+        let q = pts[i + 1] - q0;
+        let c = p.cross(q);
+        a2 += c;
+        cx += (p.x + q.x) * c;
+        cy += (p.y + q.y) * c;
+    }
+    let area = 0.5 * a2;
+    if area.is_nan() || area <= 0.0 || !area.is_finite() {
+        return None;
+    }
+    let inv_3a2 = 1.0 / (3.0 * a2);
+    let centroid = o + q0 + Vec2::new(cx * inv_3a2, cy * inv_3a2);
+
+    // Boundary crossing points: vertices where an a-edge meets a b-edge.
+    // Bit i of `changes`: the labels of edges i - 1 and i differ.
+    let mut cross_buf: Stack<Vec2, CAP> = Stack::new();
+    let all = (1u64 << n) - 1; // n <= CAP < 64
+    let labels = poly.on_b & all;
+    let mut changes = labels ^ (((labels << 1) | (labels >> (n - 1))) & all);
+    while changes != 0 {
+        let p = pts[changes.trailing_zeros() as usize];
+        changes &= changes - 1;
+        if !cross_buf.as_slice().contains(&p) {
+            cross_buf.push(p);
+        }
+    }
+    finish_overlap(o, area, centroid, cross_buf.as_slice(), centroid_b - centroid_a)
 }
 
 /// The overlap from its area, centroid and boundary crossing points (relative to `o`; `dc` is
@@ -374,7 +484,6 @@ pub(super) fn finish_overlap(o: Vec2, area: f64, centroid: Vec2, cross: &[Vec2],
     Some(Overlap { area, centroid, contact_point: centroid, normal, chord: None })
 }
 
-mod lockstep;
 #[cfg(test)]
 pub(crate) mod reference;
 #[cfg(test)]
