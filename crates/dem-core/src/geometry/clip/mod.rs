@@ -28,7 +28,9 @@
 //! and no box refresh (bitwise the same result: the skipped tests could only have skipped
 //! passes that cut nothing). No buffer is zero-filled (`MaybeUninit` stacks written as they
 //! fill), the edge labels are one bit mask, and the boxes are taken by compare and select (no
-//! NaN fix-up per vertex), with the local copies in the same sweep. The intersection is the
+//! NaN fix-up per vertex), with the local copies in the same sweep. The clip is bound by its
+//! instruction count, not by its chain of divisions (docs/PERFORMANCE.md): on x86-64 the signed
+//! distances of a pass are taken two vertices per SSE2 instruction (the same IEEE operations). The intersection is the
 //! same set as with the passes in `b`'s order (the plain clip, `reference`), but its vertices
 //! come out in another order and rounding: results agree with it to rounding level, not
 //! bitwise (bounded by tests).
@@ -197,6 +199,56 @@ fn crossing(p: Vec2, q: Vec2, sp: f64, sq: f64) -> Vec2 {
     o + t * (f - o)
 }
 
+/// The signed distances `e x (p - p0)` of `pts` into `s[0..n]`, and the mask of the outside
+/// vertices (bit k: `s[k] < 0` or NaN).
+///
+/// On x86-64 two vertices per SSE2 instruction (part of the baseline): the same IEEE operations
+/// on each vertex as `Vec2::cross` (`e.x * (p.y - p0.y) - e.y * (p.x - p0.x)`), so the same bits,
+/// in about half the instructions of the scalar loop.
+#[inline(always)]
+fn signed_distances(pts: &[Vec2], p0: Vec2, e: Vec2, s: &mut [MaybeUninit<f64>; CAP]) -> u64 {
+    let pts = &pts[..pts.len().min(CAP)]; // (always all of them: a buffer holds at most CAP)
+    let mut outside = 0u64;
+    // One vertex: its distance into s[k], its outside bit (NaN counts as outside).
+    let one = |s: &mut [MaybeUninit<f64>; CAP], k: usize, p: Vec2| {
+        let d = e.cross(p - p0);
+        s[k].write(d);
+        ((!(d >= 0.0)) as u64) << k
+    };
+    #[cfg(not(target_arch = "x86_64"))]
+    for (k, &p) in pts.iter().enumerate() {
+        outside |= one(s, k, p);
+    }
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{
+            _mm_cmpnge_pd, _mm_movemask_pd, _mm_mul_pd, _mm_set1_pd, _mm_set_pd, _mm_setzero_pd, _mm_storeu_pd,
+            _mm_sub_pd,
+        };
+        let mut pairs = pts.chunks_exact(2);
+        // SAFETY: SSE2 is part of the x86-64 baseline (always available); the store writes the
+        // two slots k, k + 1 < pts.len() <= CAP of `s` (`MaybeUninit<f64>` is laid out as f64).
+        unsafe {
+            let (p0x, p0y, ex, ey) = (_mm_set1_pd(p0.x), _mm_set1_pd(p0.y), _mm_set1_pd(e.x), _mm_set1_pd(e.y));
+            let out = s.as_mut_ptr().cast::<f64>();
+            for (j, pq) in (&mut pairs).enumerate() {
+                let (p, q, k) = (pq[0], pq[1], 2 * j);
+                let d = _mm_sub_pd(
+                    _mm_mul_pd(ex, _mm_sub_pd(_mm_set_pd(q.y, p.y), p0y)),
+                    _mm_mul_pd(ey, _mm_sub_pd(_mm_set_pd(q.x, p.x), p0x)),
+                );
+                _mm_storeu_pd(out.add(k), d);
+                // Not >= 0 (NaN counts as outside).
+                outside |= (_mm_movemask_pd(_mm_cmpnge_pd(d, _mm_setzero_pd())) as u64) << k;
+            }
+        }
+        if let [p] = pairs.remainder() {
+            outside |= one(s, pts.len() - 1, *p);
+        }
+    }
+    outside
+}
+
 /// Clip `cur` (in local coordinates) by the left half-plane of the line p0 -> p0 + e into `out`.
 /// Returns false when nothing was cut (then `out` is untouched and `cur` stays valid).
 ///
@@ -209,13 +261,7 @@ fn crossing(p: Vec2, q: Vec2, sp: f64, sq: f64) -> Vec2 {
 fn clip_half_plane(cur: &Buf, out: &mut Buf, s: &mut [MaybeUninit<f64>; CAP], p0: Vec2, e: Vec2) -> bool {
     let pts = cur.p.as_slice();
     let n = pts.len();
-    let mut outside = 0u64;
-    for (k, (si, &p)) in s.iter_mut().zip(pts).enumerate() {
-        let d = e.cross(p - p0);
-        si.write(d);
-        // NaN counts as outside.
-        outside |= ((!(d >= 0.0)) as u64) << k;
-    }
+    let outside = signed_distances(pts, p0, e, s);
     if outside == 0 {
         return false;
     }

@@ -516,3 +516,34 @@ fn box_by_select_is_the_min_max_box() {
         }
     }
 }
+
+#[test]
+fn packed_signed_distances_are_the_scalar_ones() {
+    // Every count (odd ones end in the scalar tail), coordinates over many scales, vertices on
+    // the line (zero and negative-zero distances) and NaN.
+    let mut rng = crate::geometry::rng::SplitMix64::new(29);
+    let mut s = [const { MaybeUninit::uninit() }; CAP];
+    for n in 1..=CAP {
+        for trial in 0..300 {
+            let scale = 10f64.powi((trial % 31) as i32 - 15);
+            let mut r = || (rng.next_f64() - 0.5) * scale;
+            let (p0, e) = (Vec2::new(r(), r()), Vec2::new(r(), r()));
+            let mut pts: Vec<Vec2> = (0..n).map(|_| Vec2::new(r(), r())).collect();
+            if trial % 5 == 0 {
+                pts[trial % n] = p0; // exactly on the line: +0 or -0
+            }
+            if trial % 7 == 0 {
+                pts[(trial / 7) % n].y = f64::NAN;
+            }
+            let outside = signed_distances(&pts, p0, e, &mut s);
+            for (k, &p) in pts.iter().enumerate() {
+                let d = e.cross(p - p0);
+                // SAFETY: signed_distances wrote s[0..n].
+                let got = unsafe { s[k].assume_init() };
+                assert_eq!(got.to_bits(), d.to_bits(), "n={n} trial={trial} k={k}");
+                assert_eq!((outside >> k) & 1 != 0, !(d >= 0.0), "n={n} trial={trial} k={k}");
+            }
+            assert_eq!(outside >> n, 0);
+        }
+    }
+}
