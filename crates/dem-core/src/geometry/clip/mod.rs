@@ -338,19 +338,60 @@ fn clip_half_plane(cur: &Buf, out: &mut Buf, s: &mut [MaybeUninit<f64>; CAP], p0
 /// Relative margin of the exact pass skip: far above the rounding the clip can accumulate.
 const SEPARATION_MARGIN: f64 = 1e-12;
 
-/// The side of `b` (local `lb`) that faces the point `c` (a's centroid, local): the one whose
-/// line has `c` farthest outside, in units of `|e|_1` (a division per side, no branch).
+/// The side of `b` (local, closed: `lb[nb] = lb[0]`) that faces the point `c` (a's centroid,
+/// local): the one whose line has `c` farthest outside, in units of `|e|_1` (a division per side,
+/// no branch; the first of equals).
+///
+/// On x86-64 two sides per SSE2 instruction (one `divpd` for both), then the argmin over the
+/// pair in side order: the same IEEE operations as `e.cross(c - p0) / (|e.x| + |e.y|)`.
 #[inline]
 fn facing_side(lb: &[Vec2], c: Vec2) -> usize {
-    let nb = lb.len();
+    let nb = lb.len() - 1;
     let (mut best, mut best_d) = (0usize, f64::INFINITY);
-    for k in 0..nb {
-        let p0 = lb[k];
-        let e = lb[if k + 1 == nb { 0 } else { k + 1 }] - p0;
-        let d = e.cross(c - p0) / (e.x.abs() + e.y.abs());
+    let mut take = |k: usize, d: f64| {
         let better = d < best_d;
         best = if better { k } else { best };
         best_d = if better { d } else { best_d };
+    };
+    let distance = |k: usize| {
+        let p0 = lb[k];
+        let e = lb[k + 1] - p0;
+        e.cross(c - p0) / (e.x.abs() + e.y.abs())
+    };
+    #[cfg(not(target_arch = "x86_64"))]
+    for k in 0..nb {
+        take(k, distance(k));
+    }
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{
+            _mm_add_pd, _mm_andnot_pd, _mm_cvtsd_f64, _mm_div_pd, _mm_mul_pd, _mm_set1_pd, _mm_set_pd, _mm_sub_pd,
+            _mm_unpackhi_pd,
+        };
+        let mut k = 0;
+        while k + 2 <= nb {
+            let (p, q, r) = (lb[k], lb[k + 1], lb[k + 2]);
+            // SAFETY: SSE2 is part of the x86-64 baseline (always available); no memory access.
+            let d = unsafe {
+                let (x0, y0) = (_mm_set_pd(q.x, p.x), _mm_set_pd(q.y, p.y));
+                let (ex, ey) = (_mm_sub_pd(_mm_set_pd(r.x, q.x), x0), _mm_sub_pd(_mm_set_pd(r.y, q.y), y0));
+                let cross = _mm_sub_pd(
+                    _mm_mul_pd(ex, _mm_sub_pd(_mm_set1_pd(c.y), y0)),
+                    _mm_mul_pd(ey, _mm_sub_pd(_mm_set1_pd(c.x), x0)),
+                );
+                // |x| clears the sign bit, as f64::abs.
+                let sign = _mm_set1_pd(-0.0);
+                _mm_div_pd(cross, _mm_add_pd(_mm_andnot_pd(sign, ex), _mm_andnot_pd(sign, ey)))
+            };
+            // SAFETY: as above.
+            let (d0, d1) = unsafe { (_mm_cvtsd_f64(d), _mm_cvtsd_f64(_mm_unpackhi_pd(d, d))) };
+            take(k, d0);
+            take(k + 1, d1);
+            k += 2;
+        }
+        if k < nb {
+            take(k, distance(k));
+        }
     }
     best
 }
@@ -383,9 +424,12 @@ fn clip_overlap(a: &[Vec2], centroid_a: Vec2, b: &[Vec2], centroid_b: Vec2, sliv
     let mut clip = Clipper { bufs: [Buf::new(), Buf::new()], cur: 0, s: [const { MaybeUninit::uninit() }; CAP] };
     let (alo, ahi) = bbox_and_local(a, o, &mut clip.bufs[0].p.buf);
     clip.bufs[0].p.n = na;
-    let mut lb_buf: Stack<Vec2, MAX_VERTICES> = Stack::new();
+    // b's local copy is closed by a second copy of its first vertex: side k runs from lb[k] to
+    // lb[k + 1], with no wrap-around to compute.
+    let mut lb_buf: Stack<Vec2, { MAX_VERTICES + 1 }> = Stack::new();
     let (blo, bhi) = bbox_and_local(b, o, &mut lb_buf.buf);
-    lb_buf.n = nb;
+    lb_buf.buf[nb] = lb_buf.buf[0];
+    lb_buf.n = nb + 1;
     if ahi.x <= blo.x || bhi.x <= alo.x || ahi.y <= blo.y || bhi.y <= alo.y {
         return None;
     }
@@ -401,7 +445,7 @@ fn clip_overlap(a: &[Vec2], centroid_a: Vec2, b: &[Vec2], centroid_b: Vec2, sliv
     let (mut centre, mut hx, mut hy) = ((llo + lhi) * 0.5, 0.5 * (lhi.x - llo.x), 0.5 * (lhi.y - llo.y));
     let line = |side: usize| {
         let p0 = lb[side];
-        (p0, lb[if side + 1 == nb { 0 } else { side + 1 }] - p0)
+        (p0, lb[side + 1] - p0)
     };
     let margin = SEPARATION_MARGIN * extent;
     let step = |k: usize| if k + 1 == nb { 0 } else { k + 1 };

@@ -368,10 +368,11 @@ fn first_pass_is_the_shared_side_of_a_pushed_neighbour() {
         let (a, b) = neighbours(at);
         let bp = shift(&b, outward_normal(&a) * -1e-6);
         let o = a[0];
-        let lb: Vec<Vec2> = bp.iter().map(|&p| p - o).collect();
+        // Local and closed (first vertex repeated), as the clip passes them.
+        let lb: Vec<Vec2> = bp.iter().chain(&bp[..1]).map(|&p| p - o).collect();
         // b's side 3 runs from b[3] = a[2] to b[0] = a[1]: the shared side.
         assert_eq!(facing_side(&lb, c(&a) - o), 3);
-        let la: Vec<Vec2> = a.iter().map(|&p| p - o).collect();
+        let la: Vec<Vec2> = a.iter().chain(&a[..1]).map(|&p| p - o).collect();
         // and the other way round: a's side 1 (a[1] -> a[2]).
         assert_eq!(facing_side(&la, c(&bp) - o), 1);
     }
@@ -544,6 +545,45 @@ fn packed_signed_distances_are_the_scalar_ones() {
                 assert_eq!((outside >> k) & 1 != 0, !(d >= 0.0), "n={n} trial={trial} k={k}");
             }
             assert_eq!(outside >> n, 0);
+        }
+    }
+}
+
+#[test]
+fn packed_facing_side_is_the_scalar_argmin() {
+    // Every side count (odd ones end in the scalar tail), regular and random polygons, points
+    // inside and outside, exact ties (squares: two sides equally far) and NaN.
+    let scalar = |lb: &[Vec2], c: Vec2| {
+        let nb = lb.len() - 1;
+        let (mut best, mut best_d) = (0usize, f64::INFINITY);
+        for k in 0..nb {
+            let e = lb[k + 1] - lb[k];
+            let d = e.cross(c - lb[k]) / (e.x.abs() + e.y.abs());
+            if d < best_d {
+                (best, best_d) = (k, d);
+            }
+        }
+        best
+    };
+    let mut rng = crate::geometry::rng::SplitMix64::new(31);
+    for nb in 3..=MAX_VERTICES {
+        for trial in 0..300 {
+            let scale = 10f64.powi((trial % 21) as i32 - 10);
+            let mut p = if trial % 3 == 0 {
+                regular(nb, scale, Vec2::ZERO, rng.next_f64())
+            } else {
+                (0..nb).map(|_| Vec2::new(rng.next_f64() - 0.5, rng.next_f64() - 0.5) * scale).collect()
+            };
+            if trial % 11 == 0 && nb == 4 {
+                p = rect(0.0, 0.0, scale, scale);
+            }
+            if trial % 13 == 0 {
+                p[trial % nb].x = f64::NAN;
+            }
+            p.push(p[0]);
+            let c = Vec2::new(rng.next_f64() - 0.5, rng.next_f64() - 0.5) * (3.0 * scale);
+            let c = if trial % 11 == 0 { Vec2::new(2.0 * scale, 2.0 * scale) } else { c };
+            assert_eq!(facing_side(&p, c), scalar(&p, c), "nb={nb} trial={trial}");
         }
     }
 }
