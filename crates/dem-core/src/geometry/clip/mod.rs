@@ -28,7 +28,9 @@
 //! and no box refresh (bitwise the same result: the skipped tests could only have skipped
 //! passes that cut nothing). No buffer is zero-filled (`MaybeUninit` stacks written as they
 //! fill), the edge labels are one bit mask, and the boxes are taken by compare and select (no
-//! NaN fix-up per vertex), with the local copies in the same sweep. The intersection is the
+//! NaN fix-up per vertex), with the local copies in the same sweep. The clip is bound by its
+//! instruction count, not by its chain of divisions (docs/PERFORMANCE.md): on x86-64 the signed
+//! distances of a pass are taken two vertices per SSE2 instruction (the same IEEE operations). The intersection is the
 //! same set as with the passes in `b`'s order (the plain clip, `reference`), but its vertices
 //! come out in another order and rounding: results agree with it to rounding level, not
 //! bitwise (bounded by tests).
@@ -197,6 +199,56 @@ fn crossing(p: Vec2, q: Vec2, sp: f64, sq: f64) -> Vec2 {
     o + t * (f - o)
 }
 
+/// The signed distances `e x (p - p0)` of `pts` into `s[0..n]`, and the mask of the outside
+/// vertices (bit k: `s[k] < 0` or NaN).
+///
+/// On x86-64 two vertices per SSE2 instruction (part of the baseline): the same IEEE operations
+/// on each vertex as `Vec2::cross` (`e.x * (p.y - p0.y) - e.y * (p.x - p0.x)`), so the same bits,
+/// in about half the instructions of the scalar loop.
+#[inline(always)]
+fn signed_distances(pts: &[Vec2], p0: Vec2, e: Vec2, s: &mut [MaybeUninit<f64>; CAP]) -> u64 {
+    let pts = &pts[..pts.len().min(CAP)]; // (always all of them: a buffer holds at most CAP)
+    let mut outside = 0u64;
+    // One vertex: its distance into s[k], its outside bit (NaN counts as outside).
+    let one = |s: &mut [MaybeUninit<f64>; CAP], k: usize, p: Vec2| {
+        let d = e.cross(p - p0);
+        s[k].write(d);
+        ((!(d >= 0.0)) as u64) << k
+    };
+    #[cfg(not(target_arch = "x86_64"))]
+    for (k, &p) in pts.iter().enumerate() {
+        outside |= one(s, k, p);
+    }
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{
+            _mm_cmpnge_pd, _mm_movemask_pd, _mm_mul_pd, _mm_set1_pd, _mm_set_pd, _mm_setzero_pd, _mm_storeu_pd,
+            _mm_sub_pd,
+        };
+        let mut pairs = pts.chunks_exact(2);
+        // SAFETY: SSE2 is part of the x86-64 baseline (always available); the store writes the
+        // two slots k, k + 1 < pts.len() <= CAP of `s` (`MaybeUninit<f64>` is laid out as f64).
+        unsafe {
+            let (p0x, p0y, ex, ey) = (_mm_set1_pd(p0.x), _mm_set1_pd(p0.y), _mm_set1_pd(e.x), _mm_set1_pd(e.y));
+            let out = s.as_mut_ptr().cast::<f64>();
+            for (j, pq) in (&mut pairs).enumerate() {
+                let (p, q, k) = (pq[0], pq[1], 2 * j);
+                let d = _mm_sub_pd(
+                    _mm_mul_pd(ex, _mm_sub_pd(_mm_set_pd(q.y, p.y), p0y)),
+                    _mm_mul_pd(ey, _mm_sub_pd(_mm_set_pd(q.x, p.x), p0x)),
+                );
+                _mm_storeu_pd(out.add(k), d);
+                // Not >= 0 (NaN counts as outside).
+                outside |= (_mm_movemask_pd(_mm_cmpnge_pd(d, _mm_setzero_pd())) as u64) << k;
+            }
+        }
+        if let [p] = pairs.remainder() {
+            outside |= one(s, pts.len() - 1, *p);
+        }
+    }
+    outside
+}
+
 /// Clip `cur` (in local coordinates) by the left half-plane of the line p0 -> p0 + e into `out`.
 /// Returns false when nothing was cut (then `out` is untouched and `cur` stays valid).
 ///
@@ -209,13 +261,7 @@ fn crossing(p: Vec2, q: Vec2, sp: f64, sq: f64) -> Vec2 {
 fn clip_half_plane(cur: &Buf, out: &mut Buf, s: &mut [MaybeUninit<f64>; CAP], p0: Vec2, e: Vec2) -> bool {
     let pts = cur.p.as_slice();
     let n = pts.len();
-    let mut outside = 0u64;
-    for (k, (si, &p)) in s.iter_mut().zip(pts).enumerate() {
-        let d = e.cross(p - p0);
-        si.write(d);
-        // NaN counts as outside.
-        outside |= ((!(d >= 0.0)) as u64) << k;
-    }
+    let outside = signed_distances(pts, p0, e, s);
     if outside == 0 {
         return false;
     }
@@ -292,19 +338,60 @@ fn clip_half_plane(cur: &Buf, out: &mut Buf, s: &mut [MaybeUninit<f64>; CAP], p0
 /// Relative margin of the exact pass skip: far above the rounding the clip can accumulate.
 const SEPARATION_MARGIN: f64 = 1e-12;
 
-/// The side of `b` (local `lb`) that faces the point `c` (a's centroid, local): the one whose
-/// line has `c` farthest outside, in units of `|e|_1` (a division per side, no branch).
+/// The side of `b` (local, closed: `lb[nb] = lb[0]`) that faces the point `c` (a's centroid,
+/// local): the one whose line has `c` farthest outside, in units of `|e|_1` (a division per side,
+/// no branch; the first of equals).
+///
+/// On x86-64 two sides per SSE2 instruction (one `divpd` for both), then the argmin over the
+/// pair in side order: the same IEEE operations as `e.cross(c - p0) / (|e.x| + |e.y|)`.
 #[inline]
 fn facing_side(lb: &[Vec2], c: Vec2) -> usize {
-    let nb = lb.len();
+    let nb = lb.len() - 1;
     let (mut best, mut best_d) = (0usize, f64::INFINITY);
-    for k in 0..nb {
-        let p0 = lb[k];
-        let e = lb[if k + 1 == nb { 0 } else { k + 1 }] - p0;
-        let d = e.cross(c - p0) / (e.x.abs() + e.y.abs());
+    let mut take = |k: usize, d: f64| {
         let better = d < best_d;
         best = if better { k } else { best };
         best_d = if better { d } else { best_d };
+    };
+    let distance = |k: usize| {
+        let p0 = lb[k];
+        let e = lb[k + 1] - p0;
+        e.cross(c - p0) / (e.x.abs() + e.y.abs())
+    };
+    #[cfg(not(target_arch = "x86_64"))]
+    for k in 0..nb {
+        take(k, distance(k));
+    }
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{
+            _mm_add_pd, _mm_andnot_pd, _mm_cvtsd_f64, _mm_div_pd, _mm_mul_pd, _mm_set1_pd, _mm_set_pd, _mm_sub_pd,
+            _mm_unpackhi_pd,
+        };
+        let mut k = 0;
+        while k + 2 <= nb {
+            let (p, q, r) = (lb[k], lb[k + 1], lb[k + 2]);
+            // SAFETY: SSE2 is part of the x86-64 baseline (always available); no memory access.
+            let d = unsafe {
+                let (x0, y0) = (_mm_set_pd(q.x, p.x), _mm_set_pd(q.y, p.y));
+                let (ex, ey) = (_mm_sub_pd(_mm_set_pd(r.x, q.x), x0), _mm_sub_pd(_mm_set_pd(r.y, q.y), y0));
+                let cross = _mm_sub_pd(
+                    _mm_mul_pd(ex, _mm_sub_pd(_mm_set1_pd(c.y), y0)),
+                    _mm_mul_pd(ey, _mm_sub_pd(_mm_set1_pd(c.x), x0)),
+                );
+                // |x| clears the sign bit, as f64::abs.
+                let sign = _mm_set1_pd(-0.0);
+                _mm_div_pd(cross, _mm_add_pd(_mm_andnot_pd(sign, ex), _mm_andnot_pd(sign, ey)))
+            };
+            // SAFETY: as above.
+            let (d0, d1) = unsafe { (_mm_cvtsd_f64(d), _mm_cvtsd_f64(_mm_unpackhi_pd(d, d))) };
+            take(k, d0);
+            take(k + 1, d1);
+            k += 2;
+        }
+        if k < nb {
+            take(k, distance(k));
+        }
     }
     best
 }
@@ -337,9 +424,12 @@ fn clip_overlap(a: &[Vec2], centroid_a: Vec2, b: &[Vec2], centroid_b: Vec2, sliv
     let mut clip = Clipper { bufs: [Buf::new(), Buf::new()], cur: 0, s: [const { MaybeUninit::uninit() }; CAP] };
     let (alo, ahi) = bbox_and_local(a, o, &mut clip.bufs[0].p.buf);
     clip.bufs[0].p.n = na;
-    let mut lb_buf: Stack<Vec2, MAX_VERTICES> = Stack::new();
+    // b's local copy is closed by a second copy of its first vertex: side k runs from lb[k] to
+    // lb[k + 1], with no wrap-around to compute.
+    let mut lb_buf: Stack<Vec2, { MAX_VERTICES + 1 }> = Stack::new();
     let (blo, bhi) = bbox_and_local(b, o, &mut lb_buf.buf);
-    lb_buf.n = nb;
+    lb_buf.buf[nb] = lb_buf.buf[0];
+    lb_buf.n = nb + 1;
     if ahi.x <= blo.x || bhi.x <= alo.x || ahi.y <= blo.y || bhi.y <= alo.y {
         return None;
     }
@@ -355,7 +445,7 @@ fn clip_overlap(a: &[Vec2], centroid_a: Vec2, b: &[Vec2], centroid_b: Vec2, sliv
     let (mut centre, mut hx, mut hy) = ((llo + lhi) * 0.5, 0.5 * (lhi.x - llo.x), 0.5 * (lhi.y - llo.y));
     let line = |side: usize| {
         let p0 = lb[side];
-        (p0, lb[if side + 1 == nb { 0 } else { side + 1 }] - p0)
+        (p0, lb[side + 1] - p0)
     };
     let margin = SEPARATION_MARGIN * extent;
     let step = |k: usize| if k + 1 == nb { 0 } else { k + 1 };

@@ -368,10 +368,11 @@ fn first_pass_is_the_shared_side_of_a_pushed_neighbour() {
         let (a, b) = neighbours(at);
         let bp = shift(&b, outward_normal(&a) * -1e-6);
         let o = a[0];
-        let lb: Vec<Vec2> = bp.iter().map(|&p| p - o).collect();
+        // Local and closed (first vertex repeated), as the clip passes them.
+        let lb: Vec<Vec2> = bp.iter().chain(&bp[..1]).map(|&p| p - o).collect();
         // b's side 3 runs from b[3] = a[2] to b[0] = a[1]: the shared side.
         assert_eq!(facing_side(&lb, c(&a) - o), 3);
-        let la: Vec<Vec2> = a.iter().map(|&p| p - o).collect();
+        let la: Vec<Vec2> = a.iter().chain(&a[..1]).map(|&p| p - o).collect();
         // and the other way round: a's side 1 (a[1] -> a[2]).
         assert_eq!(facing_side(&la, c(&bp) - o), 1);
     }
@@ -513,6 +514,76 @@ fn box_by_select_is_the_min_max_box() {
         for (k, q) in p.iter().enumerate() {
             // SAFETY: slots 0..n were written by bbox_and_local.
             assert_eq!(unsafe { local[k].assume_init() }, *q - o);
+        }
+    }
+}
+
+#[test]
+fn packed_signed_distances_are_the_scalar_ones() {
+    // Every count (odd ones end in the scalar tail), coordinates over many scales, vertices on
+    // the line (zero and negative-zero distances) and NaN.
+    let mut rng = crate::geometry::rng::SplitMix64::new(29);
+    let mut s = [const { MaybeUninit::uninit() }; CAP];
+    for n in 1..=CAP {
+        for trial in 0..300 {
+            let scale = 10f64.powi((trial % 31) as i32 - 15);
+            let mut r = || (rng.next_f64() - 0.5) * scale;
+            let (p0, e) = (Vec2::new(r(), r()), Vec2::new(r(), r()));
+            let mut pts: Vec<Vec2> = (0..n).map(|_| Vec2::new(r(), r())).collect();
+            if trial % 5 == 0 {
+                pts[trial % n] = p0; // exactly on the line: +0 or -0
+            }
+            if trial % 7 == 0 {
+                pts[(trial / 7) % n].y = f64::NAN;
+            }
+            let outside = signed_distances(&pts, p0, e, &mut s);
+            for (k, &p) in pts.iter().enumerate() {
+                let d = e.cross(p - p0);
+                // SAFETY: signed_distances wrote s[0..n].
+                let got = unsafe { s[k].assume_init() };
+                assert_eq!(got.to_bits(), d.to_bits(), "n={n} trial={trial} k={k}");
+                assert_eq!((outside >> k) & 1 != 0, !(d >= 0.0), "n={n} trial={trial} k={k}");
+            }
+            assert_eq!(outside >> n, 0);
+        }
+    }
+}
+
+#[test]
+fn packed_facing_side_is_the_scalar_argmin() {
+    // Every side count (odd ones end in the scalar tail), regular and random polygons, points
+    // inside and outside, exact ties (squares: two sides equally far) and NaN.
+    let scalar = |lb: &[Vec2], c: Vec2| {
+        let nb = lb.len() - 1;
+        let (mut best, mut best_d) = (0usize, f64::INFINITY);
+        for k in 0..nb {
+            let e = lb[k + 1] - lb[k];
+            let d = e.cross(c - lb[k]) / (e.x.abs() + e.y.abs());
+            if d < best_d {
+                (best, best_d) = (k, d);
+            }
+        }
+        best
+    };
+    let mut rng = crate::geometry::rng::SplitMix64::new(31);
+    for nb in 3..=MAX_VERTICES {
+        for trial in 0..300 {
+            let scale = 10f64.powi((trial % 21) as i32 - 10);
+            let mut p = if trial % 3 == 0 {
+                regular(nb, scale, Vec2::ZERO, rng.next_f64())
+            } else {
+                (0..nb).map(|_| Vec2::new(rng.next_f64() - 0.5, rng.next_f64() - 0.5) * scale).collect()
+            };
+            if trial % 11 == 0 && nb == 4 {
+                p = rect(0.0, 0.0, scale, scale);
+            }
+            if trial % 13 == 0 {
+                p[trial % nb].x = f64::NAN;
+            }
+            p.push(p[0]);
+            let c = Vec2::new(rng.next_f64() - 0.5, rng.next_f64() - 0.5) * (3.0 * scale);
+            let c = if trial % 11 == 0 { Vec2::new(2.0 * scale, 2.0 * scale) } else { c };
+            assert_eq!(facing_side(&p, c), scalar(&p, c), "nb={nb} trial={trial}");
         }
     }
 }
