@@ -70,10 +70,10 @@ def _injection(loading: str) -> tuple[float, float, int, float, int]:
 def test_quasi_static_reproduces_the_dynamic_injection():
     """The quasi-static loading against the dynamic reference on the same rock and injection:
     breakdown time and peak pressure within 3 %, final fracture area and broken beams within
-    10 % (measured on this rock, fig11-cal's, with its tolerance 2e-3 and transient leak-off:
-    +0.20 %, +0.01 %, 53 vs 53 beams, +0.003 %; with the steady leak-off before +0.19 %, +0.02 %,
-    53 vs 53, +0.004 %; at the default 5e-3 the bursts of this stiff rock broke 59; at 12x12 and
-    the paper's rate x 2, docs/PERFORMANCE.md)."""
+    10 % (measured on this rock, fig11-cal's, with its tolerance 1.5e-3, the sealed well and the
+    steady leak-off: +0.15 %, +0.02 %, 44 vs 44 beams, -0.004 %; at 2e-3 the bursts of this stiff
+    rock broke 50, at the default 5e-3 more; at 12x12 and the paper's rate x 2,
+    docs/PERFORMANCE.md)."""
     dyn = _injection("dynamic")
     qs = _injection("quasi_static")
     assert dyn[2] >= 5, "the reference must fracture"
@@ -82,7 +82,7 @@ def test_quasi_static_reproduces_the_dynamic_injection():
     assert qs[2] == pytest.approx(dyn[2], rel=0.10, abs=1)
     assert qs[3] == pytest.approx(dyn[3], rel=0.10)
     # A ramp 50x the paper's leaves little quiet time: the gain in steps is small here (3.3x:
-    # 74,013 vs 240,000 steps); at the paper's rate x 2 it is far larger (12x12, docs/PERFORMANCE.md).
+    # 73,158 vs 240,000 steps); at the paper's rate x 2 it is far larger (12x12, docs/PERFORMANCE.md).
     assert qs[4] < 0.6 * dyn[4]
 
 
