@@ -30,9 +30,12 @@ def test_a_sealed_well_without_a_crack_loses_nothing(storage):
         sim.step(200)
     assert sealed.q_lost == 0.0 and sealed._sim.lost_volume == 0.0
     assert open_.q_lost > 0.0
-    # The pore pressure never rises: no fluid entered the rock.
-    field, _ = sealed.pore_pressure()
-    assert np.allclose(np.asarray(field)[np.asarray(field) < P0 - 1.0], P_RES, rtol=0, atol=1e-6)
+    # No fluid entered the rock: every node is at the reservoir pressure, except the well and
+    # its sealed wall, which report the well's pressure.
+    field = np.asarray(sealed.pore_pressure()[0])
+    at_well = field == P0
+    assert np.allclose(field[~at_well], P_RES, rtol=0, atol=1e-6)
+    assert at_well.sum() > np.asarray(open_.pore_pressure()[0] == P0).sum()
 
 
 @pytest.mark.parametrize("storage", [0.0, 1e-10])

@@ -576,7 +576,9 @@ impl Simulation {
         self.region.loop_points(&self.model.topology, &self.model.bodies)
     }
 
-    /// Pore pressure per leak-off node (Pa) and the grid, when leak-off is on.
+    /// Pore pressure per leak-off node (Pa) and the grid, when leak-off is on. The nodes of a
+    /// sealed well's wall hold no pore fluid; they report the well's pressure (drawn as part of
+    /// the well on the map).
     pub fn pore_pressure(&self) -> Option<(Vec<f64>, crate::fluid::leakoff::Grid)> {
         let solver = self.leakoff.as_ref()?;
         if self.state.leakoff_loops.is_empty() {
@@ -584,12 +586,17 @@ impl Simulation {
         }
         let p = &self.model.params;
         let dp = self.state.pressure - p.reservoir_pressure;
-        let field = if self.state.pore_excess.is_empty() {
+        let mut field: Vec<f64> = if self.state.pore_excess.is_empty() {
             solver.unit_field().iter().map(|u| p.reservoir_pressure + dp * u).collect()
         } else {
             let fluid = solver.fluid_mask();
             self.state.pore_excess.iter().zip(fluid).map(|(&w, &f)| p.reservoir_pressure + if f { dp } else { w }).collect()
         };
+        for (value, &sealed) in field.iter_mut().zip(solver.sealed_mask()) {
+            if sealed {
+                *value = self.state.pressure;
+            }
+        }
         Some((field, solver.grid()))
     }
 
