@@ -11,8 +11,8 @@
 //! - 5-point Laplacian, sparse Cholesky from faer (simplicial), residual checked after each solve;
 //! - conductance G = sum over grid links fluid->free of (1 - u_free); dV_lost/dt = h (k/mu) (p - p_res) G;
 //! - a sealed wall ([`LeakoffSolver::seal`], the well's wall with `well_wall = "sealed"`) is a set
-//!   of nodes no flux enters: they are neither fluid (Dirichlet) nor unknowns, and a link to one
-//!   is dropped from the stencil (Neumann) and from every flux sum.
+//!   of nodes no flux enters: a sealed node, fluid or not, is neither a Dirichlet node nor an
+//!   unknown, and a link to one is dropped from the stencil (Neumann) and from every flux sum.
 //!
 //! Details settled here:
 //! - outer-boundary nodes take precedence over fluid nodes: a rasterized fluid node that lies on
@@ -21,8 +21,9 @@
 //!   G sums `1 - u` over every link from a fluid node to a non-fluid node;
 //! - with [`OuterBoundary::Circle`] the domain edge nodes are outer nodes too (u = 0), so that
 //!   every free node has its four neighbours (relevant only when the circle leaves the domain);
-//! - the matrix is the negative 5-point Laplacian on the free nodes (4 on the diagonal, -1 per
-//!   free neighbour), right-hand side = number of fluid neighbours; ordering AMD, factorization
+//! - the matrix is the negative 5-point Laplacian on the free nodes (4 on the diagonal, less one
+//!   per sealed neighbour, -1 per free neighbour), right-hand side = number of open (not sealed)
+//!   fluid neighbours; ordering AMD, factorization
 //!   forced simplicial (`SupernodalThreshold::FORCE_SIMPLICIAL`), `Par::Seq`;
 //! - the relative residual `||A x - b||_inf / ||b||_inf` is computed from the stencil (not from
 //!   faer's matrix) after each solve and must be <= [`RESIDUAL_TOL`], else `DemError::Solver`;
@@ -109,8 +110,8 @@ pub struct LeakoffSolver {
     factorizations: usize,
     /// The transient problem's unknowns and factor for the current fluid nodes and shift.
     diffusion: Option<(FreeNodes, Factor, f64)>,
-    /// For the transient loss: (links fluid -> non-fluid, sum of the field over their far ends)
-    /// of the current fluid nodes and field; `None` when either changed.
+    /// For the transient loss: (open links fluid -> non-fluid, sum of the field over their far
+    /// ends) of the current fluid nodes and field; `None` when either changed.
     loss_links: Option<(f64, f64)>,
 }
 
@@ -167,7 +168,8 @@ impl LeakoffSolver {
     /// Seals the wall of the closed loop `wall` (the well): the nodes it rasterizes to, the ring
     /// of their grid neighbours (so that the wall's small elastic motion never uncovers an open
     /// node) and any pocket this encloses let no flux through. Outer nodes are never sealed.
-    /// The next [`LeakoffSolver::update`] solves again.
+    /// The current solution is forgotten (no fluid nodes, G = 0) until the next
+    /// [`LeakoffSolver::update`] solves again.
     pub fn seal(&mut self, wall: &[Vec2]) -> Result<()> {
         let inside = rasterize_fluid(&self.grid, &[wall.to_vec()])?;
         let mut sealed = inside.clone();
@@ -196,6 +198,10 @@ impl LeakoffSolver {
         }
         self.sealed = sealed;
         self.fluid.fill(false);
+        self.field.fill(0.0);
+        self.conductance = 0.0;
+        self.outer_flux = 0.0;
+        self.residual = 0.0;
         self.diffusion = None;
         self.loss_links = None;
         Ok(())
@@ -204,7 +210,7 @@ impl LeakoffSolver {
     pub fn sealed_mask(&self) -> &[bool] {
         &self.sealed
     }
-    /// Whether [`LeakoffSolver::seal`] was called.
+    /// Whether any node is sealed (after a [`LeakoffSolver::seal`] whose wall lies on the grid).
     pub fn is_sealed(&self) -> bool {
         self.sealed.iter().any(|&s| s)
     }
@@ -212,7 +218,8 @@ impl LeakoffSolver {
     /// leak-off"): `excess` (pore pressure above `p_res` at every node, row-major) goes from
     /// time n to n + 1 with the fluid nodes at `boundary_excess` (`p - p_res`) and the outer
     /// nodes at 0. `shift = h^2 storage mu / (k dt)`; the factor of `(4 + shift) I - neighbours`
-    /// is kept until the fluid nodes or the shift change.
+    /// (less on the diagonal next to a sealed node) is kept until the fluid nodes or the shift
+    /// change.
     pub fn advance_pore_pressure(&mut self, excess: &mut [f64], boundary_excess: f64, shift: f64) -> Result<()> {
         if excess.len() != self.grid.len() {
             return Err(DemError::Solver(format!(
@@ -592,8 +599,8 @@ fn fluxes(grid: &Grid, outer: &[bool], fluid: &[bool], sealed: &[bool], field: &
     (g, q)
 }
 
-/// (number of links fluid -> non-fluid, sum of `field` over their far ends), in the order of
-/// [`fluxes`]: the flux out of the fluid region is `boundary * links - sum`.
+/// (number of open links fluid -> non-fluid, sum of `field` over their far ends), in the order
+/// of [`fluxes`]: the flux out of the fluid region is `boundary * links - sum`.
 fn fluid_links(grid: &Grid, fluid: &[bool], sealed: &[bool], field: &[f64]) -> (f64, f64) {
     let (mut links, mut sum) = (0.0, 0.0);
     for p in (0..grid.len()).filter(|&p| fluid[p] && !sealed[p]) {

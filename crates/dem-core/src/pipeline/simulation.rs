@@ -592,9 +592,10 @@ impl Simulation {
             let fluid = solver.fluid_mask();
             self.state.pore_excess.iter().zip(fluid).map(|(&w, &f)| p.reservoir_pressure + if f { dp } else { w }).collect()
         };
+        // The same expression as the open fluid nodes', so the well and its wall agree to the bit.
         for (value, &sealed) in field.iter_mut().zip(solver.sealed_mask()) {
             if sealed {
-                *value = self.state.pressure;
+                *value = p.reservoir_pressure + dp;
             }
         }
         Some((field, solver.grid()))

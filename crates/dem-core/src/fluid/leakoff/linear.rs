@@ -15,7 +15,7 @@ use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::{SparseColMat, Triplet};
 use faer::{Conj, MatMut, Par, Side};
 
-/// No free-node index (a fluid or outer node).
+/// No free-node index (a fluid, outer or sealed node).
 pub(super) const NONE: usize = usize::MAX;
 
 /// The unknowns: nodes neither fluid nor outer nor sealed, numbered in node order.

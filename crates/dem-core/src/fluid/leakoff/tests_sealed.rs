@@ -12,10 +12,14 @@ fn disc(center: Vec2, r: f64) -> Vec<Vec2> {
     (0..48).map(|k| center + r * Vec2::new((k as f64 * PI / 24.0).cos(), (k as f64 * PI / 24.0).sin())).collect()
 }
 
-/// The well (radius 2.7 m) with a straight crack leaving it along +x to x = 50 m.
-fn well_and_crack() -> Vec<Vec<Vec2>> {
-    vec![disc(CENTER, 2.7), vec![CENTER, Vec2::new(50.0, 30.0)]]
+/// The well (radius 2.7 m) with a straight crack leaving it to `tip`.
+fn well_and_crack(tip: Vec2) -> Vec<Vec<Vec2>> {
+    vec![disc(CENTER, 2.7), vec![CENTER, tip]]
 }
+
+/// Crack tips: along a grid row, and oblique, so that fluid nodes that are also sealed sit next
+/// to free nodes (a link the flux sums must drop).
+const TIPS: [Vec2; 2] = [Vec2 { x: 50.0, y: 30.0 }, Vec2 { x: 50.0, y: 37.3 }];
 
 fn sealed_solver(spacing: f64) -> LeakoffSolver {
     let mut s = LeakoffSolver::new(DOMAIN, spacing, OuterBoundary::Rectangle).unwrap();
@@ -74,9 +78,20 @@ fn relaxed_field(g: &Grid, outer: &[bool], fluid: &[bool], sealed: &[bool]) -> V
 
 #[test]
 fn the_sealed_problem_matches_an_independent_relaxation_and_conserves_the_flux() {
+    for tip in TIPS {
+        sealed_problem_matches_the_relaxation(tip);
+    }
+}
+
+fn sealed_problem_matches_the_relaxation(tip: Vec2) {
     let mut s = sealed_solver(1.0);
-    s.update(&well_and_crack()).unwrap();
+    s.update(&well_and_crack(tip)).unwrap();
     let g = s.grid();
+    // The oblique crack must put sealed fluid nodes next to free ones, or it tests nothing new.
+    let touching = (0..g.len())
+        .filter(|&p| s.fluid_mask()[p] && s.sealed_mask()[p])
+        .any(|p| neighbours(&g, p).any(|q| !s.fluid_mask()[q] && !s.sealed_mask()[q] && !s.outer_mask()[q]));
+    assert_eq!(touching, tip.y != CENTER.y, "tip {tip:?}");
     let reference = relaxed_field(&g, s.outer_mask(), s.fluid_mask(), s.sealed_mask());
     let worst = (0..g.len())
         .filter(|&p| !s.fluid_mask()[p] && !s.sealed_mask()[p])
@@ -88,7 +103,7 @@ fn the_sealed_problem_matches_an_independent_relaxation_and_conserves_the_flux()
     assert!((g_sealed - outer).abs() < 1e-8 * g_sealed, "G {g_sealed} vs outer flux {outer}");
     // The crack alone leaks, and less than the crack with the open well.
     let mut open = LeakoffSolver::new(DOMAIN, 1.0, OuterBoundary::Rectangle).unwrap();
-    open.update(&well_and_crack()).unwrap();
+    open.update(&well_and_crack(tip)).unwrap();
     eprintln!("G sealed {g_sealed:.4}, open {:.4}", open.conductance());
     assert!(g_sealed > 0.0 && g_sealed < open.conductance());
 }
@@ -111,8 +126,14 @@ fn a_pocket_enclosed_by_the_seal_is_sealed_and_the_solve_stays_regular() {
 
 #[test]
 fn the_transient_problem_with_a_seal_keeps_its_balance_and_relaxes_to_the_sealed_steady_one() {
+    for tip in TIPS {
+        transient_with_a_seal(tip);
+    }
+}
+
+fn transient_with_a_seal(tip: Vec2) {
     let mut s = sealed_solver(1.0);
-    s.update(&well_and_crack()).unwrap();
+    s.update(&well_and_crack(tip)).unwrap();
     let (g_steady, unit) = (s.conductance(), s.unit_field().to_vec());
     let mut w = vec![0.0; s.grid.len()];
     let shift = 0.5;
@@ -134,4 +155,16 @@ fn the_transient_problem_with_a_seal_keeps_its_balance_and_relaxes_to_the_sealed
     assert!((flux - g_steady).abs() < 1e-6 * g_steady, "flux {flux} vs sealed steady {g_steady}");
     let far = (0..w.len()).filter(|&p| !s.sealed[p]).map(|p| (w[p] - unit[p]).abs()).fold(0.0, f64::max);
     assert!(far < 1e-6, "transient field differs from the steady one by {far}");
+}
+
+#[test]
+fn sealing_forgets_the_open_solution_until_the_next_update() {
+    let mut s = LeakoffSolver::new(DOMAIN, 1.0, OuterBoundary::Rectangle).unwrap();
+    s.update(&[disc(CENTER, 2.7)]).unwrap();
+    assert!(s.conductance() > 0.0);
+    s.seal(&disc(CENTER, 2.7)).unwrap();
+    assert_eq!((s.conductance(), s.outer_flux(), s.fluid_count()), (0.0, 0.0, 0));
+    assert!(s.unit_field().iter().all(|&u| u == 0.0));
+    assert!(s.update(&[disc(CENTER, 2.7)]).unwrap(), "the same loops solve again after a seal");
+    assert_eq!(s.conductance(), 0.0);
 }
