@@ -27,6 +27,13 @@ fn sealed_solver(spacing: f64) -> LeakoffSolver {
     s
 }
 
+/// The sealed well with the crack to `tip` solved on the 1 m grid.
+fn sealed_with_crack(tip: Vec2) -> LeakoffSolver {
+    let mut s = sealed_solver(1.0);
+    s.update(&well_and_crack(tip)).unwrap();
+    s
+}
+
 #[test]
 fn a_sealed_well_alone_loses_nothing() {
     let mut s = sealed_solver(1.0);
@@ -84,8 +91,7 @@ fn the_sealed_problem_matches_an_independent_relaxation_and_conserves_the_flux()
 }
 
 fn sealed_problem_matches_the_relaxation(tip: Vec2) {
-    let mut s = sealed_solver(1.0);
-    s.update(&well_and_crack(tip)).unwrap();
+    let s = sealed_with_crack(tip);
     let g = s.grid();
     // The oblique crack must put sealed fluid nodes next to free ones, or it tests nothing new.
     let touching = (0..g.len())
@@ -132,8 +138,7 @@ fn the_transient_problem_with_a_seal_keeps_its_balance_and_relaxes_to_the_sealed
 }
 
 fn transient_with_a_seal(tip: Vec2) {
-    let mut s = sealed_solver(1.0);
-    s.update(&well_and_crack(tip)).unwrap();
+    let mut s = sealed_with_crack(tip);
     let (g_steady, unit) = (s.conductance(), s.unit_field().to_vec());
     let mut w = vec![0.0; s.grid.len()];
     let shift = 0.5;
@@ -141,8 +146,7 @@ fn transient_with_a_seal(tip: Vec2) {
         let before = w.clone();
         s.advance_pore_pressure(&mut w, 1.0, shift).unwrap();
         let (from_fluid, to_outer) = s.transient_flux(&w, 1.0);
-        let free = FreeNodes::new(&s.grid, &s.outer, &s.fluid, &s.sealed);
-        let gain: f64 = free.free.iter().map(|&p| shift * (w[p] - before[p])).sum();
+        let gain = super::tests_transient::storage_gain(&s, &before, &w, shift);
         let err = (gain - (from_fluid - to_outer)).abs() / from_fluid;
         assert!(err < 1e-8, "step {step}: gained {gain}, in - out = {}", from_fluid - to_outer);
         let cached = s.transient_loss(&w, 1.0);

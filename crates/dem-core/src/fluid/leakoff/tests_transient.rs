@@ -14,7 +14,7 @@ fn crack_solver(spacing: f64) -> LeakoffSolver {
 
 /// The storage balance of one backward-Euler step: what the free nodes gained equals what
 /// entered from the fluid minus what left through the outer boundary, both at the new field.
-fn storage_gain(s: &LeakoffSolver, before: &[f64], after: &[f64], shift: f64) -> f64 {
+pub(super) fn storage_gain(s: &LeakoffSolver, before: &[f64], after: &[f64], shift: f64) -> f64 {
     let free = FreeNodes::new(&s.grid, &s.outer, &s.fluid, &s.sealed);
     free.free.iter().map(|&p| shift * (after[p] - before[p])).sum()
 }
