@@ -70,9 +70,9 @@ def _injection(loading: str) -> tuple[float, float, int, float, int]:
 def test_quasi_static_reproduces_the_dynamic_injection():
     """The quasi-static loading against the dynamic reference on the same rock and injection:
     breakdown time and peak pressure within 3 %, final fracture area and broken beams within
-    10 % (measured on this rock, fig11-cal's, with its tolerance 1.5e-3, the sealed well and the
-    steady leak-off: +0.15 %, +0.02 %, 44 vs 44 beams, -0.004 %; at 2e-3 the bursts of this stiff
-    rock broke 50, at the default 5e-3 more; at 12x12 and the paper's rate x 2,
+    10 % (measured on this rock, fig11-cal's, with its tolerance 1e-3, the sealed well and the
+    steady leak-off: +0.09 %, +0.008 %, 44 vs 44 beams, +0.0005 %; at 1.2e-3 and 1.5e-3 the bursts
+    of this stiff rock broke 50, at the default 5e-3 more; at 12x12 and the paper's rate x 2,
     docs/PERFORMANCE.md)."""
     dyn = _injection("dynamic")
     qs = _injection("quasi_static")
@@ -81,8 +81,8 @@ def test_quasi_static_reproduces_the_dynamic_injection():
     assert qs[1] == pytest.approx(dyn[1], rel=0.03)
     assert qs[2] == pytest.approx(dyn[2], rel=0.10, abs=1)
     assert qs[3] == pytest.approx(dyn[3], rel=0.10)
-    # A ramp 50x the paper's leaves little quiet time: the gain in steps is small here (3.3x:
-    # 73,158 vs 240,000 steps); at the paper's rate x 2 it is far larger (12x12, docs/PERFORMANCE.md).
+    # A ramp 50x the paper's leaves little quiet time: the gain in steps is small here (2.5x:
+    # 96,085 vs 240,000 steps); at the paper's rate x 2 it is far larger (12x12, docs/PERFORMANCE.md).
     assert qs[4] < 0.6 * dyn[4]
 
 
@@ -126,15 +126,16 @@ def test_column_law_fracture_grows_in_steps_from_47_mpa():
 
 
 def _fluid_extent_ratio(sigma_x: float, sigma_y: float) -> float:
-    # At the paper's 25x25 (the bundled 35x35 takes ~2.5 min a run): the cracks reach the edge
-    # there, but their direction is already the stress's (docs/CALIBRATION.md).
-    cfg = hf.scenario("fig8c-cal").replace(sigma_x=sigma_x, sigma_y=sigma_y, seed=1, nx=25, ny=25)
+    # At 35x35 (the bundled 45x45 takes ~4 min a run): the cracks reach the edge there, but their
+    # direction is already the stress's (seed 1: x/y 3.13, swapped 0.41). At the paper's 25x25 this
+    # rock's cracks are shorter than the window allows to orient (1.29 and 0.61; docs/CALIBRATION.md).
+    cfg = hf.scenario("fig8c-cal").replace(sigma_x=sigma_x, sigma_y=sigma_y, seed=1, nx=35, ny=35)
     res = hf.Simulation(cfg).run(record_every=0.1, snapshot_every=None, checkpoint_every=None)
     return hf.analysis.anisotropy(res, source="fluid")
 
 
 def test_fracture_runs_normal_to_the_least_stress_and_the_swap_swaps_it():
-    """fig8c-cal at 25x25 (sigma_x = 3 sigma_y, bonds cemented under the stress, elastic far
+    """fig8c-cal at 35x35 (sigma_x = 3 sigma_y, bonds cemented under the stress, elastic far
     field): the fluid-filled fracture is longer along x than along y; with the stresses
     swapped, along y."""
     along_x = _fluid_extent_ratio(103.5e6, 34.5e6)
@@ -146,8 +147,8 @@ def test_fracture_runs_normal_to_the_least_stress_and_the_swap_swaps_it():
 def test_fig7_cal_arrests_inside_its_elastic_far_field():
     """The bundled fig7-cal (30x30 in the elastic far field, docs/CALIBRATION.md): the crack
     started at 47 MPa grows in steps and arrests inside the domain — the equilibrium rule fires,
-    not breakthrough — at a pressure far below the onset (measured: 20.3 MPa for seed 1; free
-    sides break through, walls arrest it at 23.5-36.4 MPa)."""
+    not breakthrough — at a pressure far below the onset (measured: 17.4 MPa for seed 1; free
+    sides break through, walls arrested the 2.25 % rock at 23.5-36.4 MPa)."""
     sim = hf.Simulation(hf.scenario("fig7-cal").replace(seed=1, record_every=0.05))
     res = sim.run(snapshot_every=None, checkpoint_every=None)
     assert res.stop_reason == "equilibrium"
