@@ -22,6 +22,18 @@ except ImportError:  # running from the source tree
 
 os.environ.setdefault("MPLBACKEND", "Agg")
 
+try:
+    from hypothesis import settings as _hypothesis_settings
+except ImportError:  # the property tests skip themselves
+    pass
+else:
+    # The suite is the gate of every change: the same property examples on every run (derived
+    # from each test, not from the clock), so a CI result can be reproduced. HYPOTHESIS_PROFILE=
+    # explore draws fresh random examples, for looking for new counterexamples by hand.
+    _hypothesis_settings.register_profile("gate", derandomize=True)
+    _hypothesis_settings.register_profile("explore", derandomize=False)
+    _hypothesis_settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "gate"))
+
 
 def _has_core() -> bool:
     try:

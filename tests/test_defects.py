@@ -328,7 +328,7 @@ def test_a_failed_handle_refuses_checkpoint_cut_and_setters(real_core):
 
 # ---------------------------------------------------------------- property tests
 hypothesis = pytest.importorskip("hypothesis")
-from hypothesis import HealthCheck, given, settings, strategies as st  # noqa: E402
+from hypothesis import HealthCheck, assume, given, settings, strategies as st  # noqa: E402
 
 
 @st.composite
@@ -337,6 +337,9 @@ def _convex(draw):
     cx, cy = draw(st.floats(-5, 5)), draw(st.floats(-5, 5))
     r = draw(st.floats(0.2, 3))
     angles = np.sort(np.array(draw(st.lists(st.floats(0, 2 * np.pi - 1e-3), min_size=n, max_size=n, unique=True))))
+    # Distinct angles a few 1e-16 apart give vertices whose turn is reflex by rounding, which the
+    # core rightly refuses as not convex: keep the vertices 1e-3 rad apart, the wrap included.
+    assume(np.diff(np.r_[angles, angles[0] + 2 * np.pi]).min() > 1e-3)
     return np.c_[cx + r * np.cos(angles), cy + r * np.sin(angles)]
 
 
@@ -352,6 +355,20 @@ def test_overlap_of_convex_pairs_is_symmetric_and_bounded(real_core, a, b):
     assert area_ab == pytest.approx(area_ba, rel=1e-9, abs=1e-12)
     assert area_ab <= min(pa.area, pb.area) * (1 + 1e-9)
     assert area_ab == pytest.approx(pa.intersection(pb).area, rel=1e-6, abs=1e-9)
+
+
+def test_overlap_refuses_a_vertex_pair_that_rounds_to_a_reflex_turn(real_core):
+    """Two adjacent angles 9e-16 apart (the case a property example once drew): the vertices
+    share x and differ by 9e-16 in y, so the turn at them is reflex by rounding. The core refuses
+    the polygon with an error that names the argument (no panic), and takes it without the
+    duplicate."""
+    a = np.array([[1.0, 0.0], [0.54030231, 0.84147098], [-0.41614684, 0.90929743]])
+    last = 2 * np.pi - 1e-3
+    angles = np.array([0.0, 1.0, np.nextafter(last, 0.0), last])
+    b = np.c_[np.cos(angles), np.sin(angles)]
+    with pytest.raises(ValueError, match=r"^b: must be a convex counter-clockwise polygon"):
+        hf.geometry.overlap(a, b)
+    assert hf.geometry.overlap(a, b[[0, 1, 3]]) is not None
 
 
 _FIELDS = st.fixed_dictionaries({
