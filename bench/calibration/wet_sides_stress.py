@@ -1,7 +1,8 @@
 """The tectonic normal stress on the wet sides of an arrested crack (Figs. 8-9).
 
-Runs a scenario to its stop and prints one JSON line: the stop, the pressure, the x/y extent,
-and over the wet polygon sides more than 6 m from the hole (its first ring left out), weighted
+Runs a scenario to its stop (recorded every 0.1 s) and prints one JSON line: the stop, the
+pressure, the broken beams, the x/y extent of the fluid fracture, its area A (hole included) and
+h A, and over the wet polygon sides more than 6 m from the hole (its first ring left out), weighted
 by length: the mean |sin theta| (theta the side's angle to x) and the mean normal stress
 sigma_n = sigma_y cos^2 theta + sigma_x sin^2 theta, its 90th percentile and maximum, and the
 share of the wet length whose sigma_n exceeds the fluid pressure.
@@ -35,7 +36,8 @@ sigma_n = cfg.sigma_y * np.cos(theta) ** 2 + cfg.sigma_x * np.sin(theta) ** 2
 w, s = length[far], sigma_n[far]
 print(json.dumps(dict(
     scenario=name, seed=seed, n=cfg.nx, stop=res.stop_reason, p_MPa=sim.pressure / 1e6,
-    broken=sim.n_broken, x_over_y=analysis.anisotropy(res, source="fluid"), wet_sides=int(far.sum()),
+    broken=sim.n_broken, x_over_y=analysis.anisotropy(res, source="fluid"), area_m2=sim.fracture_area,
+    h_area_m3=cfg.thickness * sim.fracture_area, wet_sides=int(far.sum()),
     mean_abs_sin=float((w * np.abs(np.sin(theta[far]))).sum() / w.sum()),
     sigma_n_mean_MPa=float((w * s).sum() / w.sum() / 1e6),
     sigma_n_p90_MPa=float(np.quantile(s, 0.9) / 1e6), sigma_n_max_MPa=float(s.max() / 1e6),
