@@ -53,7 +53,7 @@ def _scaled_injection(loading: str):
     """fig11-cal scaled down: 10x10, injection 50x faster (breakdown after ~15 s instead of
     ~860 s), coarser leak-off grid; run once per loading for the tests that share it."""
     cfg = hf.scenario("fig11-cal").replace(nx=10, ny=10, injection_rate=0.0069 * 50, t_end=24.0,
-                                           leakoff_spacing=2.0, loading=loading)
+                                           leakoff_spacing=2.0, loading=loading, quasi_static_sync_every=0.1)
     sim = hf.Simulation(cfg)
     res = sim.run(record_every=0.1, snapshot_every=None, checkpoint_every=None)
     return cfg, sim, res
@@ -129,7 +129,8 @@ def _fluid_extent_ratio(sigma_x: float, sigma_y: float) -> float:
     # At 35x35 (the bundled 45x45 takes ~4 min a run): the cracks reach the edge there, but their
     # direction is already the stress's (seed 1: x/y 3.13, swapped 0.41). At the paper's 25x25 this
     # rock's cracks are shorter than the window allows to orient (1.29 and 0.61; docs/CALIBRATION.md).
-    cfg = hf.scenario("fig8c-cal").replace(sigma_x=sigma_x, sigma_y=sigma_y, seed=1, nx=35, ny=35)
+    cfg = hf.scenario("fig8c-cal").replace(sigma_x=sigma_x, sigma_y=sigma_y, seed=1, nx=35, ny=35,
+                                           quasi_static_sync_every=0.1)
     res = hf.Simulation(cfg).run(record_every=0.1, snapshot_every=None, checkpoint_every=None)
     return hf.analysis.anisotropy(res, source="fluid")
 
@@ -149,7 +150,7 @@ def test_fig7_cal_arrests_inside_its_elastic_far_field():
     started at 47 MPa grows in steps and arrests inside the domain — the equilibrium rule fires,
     not breakthrough — at a pressure far below the onset (measured: 17.4 MPa for seed 1; free
     sides break through, walls arrested the 2.25 % rock at 23.5-36.4 MPa)."""
-    sim = hf.Simulation(hf.scenario("fig7-cal").replace(seed=1, record_every=0.05))
+    sim = hf.Simulation(hf.scenario("fig7-cal").replace(seed=1, record_every=0.05, quasi_static_sync_every=0.05))
     res = sim.run(snapshot_every=None, checkpoint_every=None)
     assert res.stop_reason == "equilibrium"
     assert sim.n_broken >= 30

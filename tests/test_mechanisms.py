@@ -126,7 +126,7 @@ def _ramp(loading: str, **over) -> hf.Simulation:
     Damped near critically (as the calibrated rock), so that the rock follows the load."""
     cfg = table_i(hf.scenario("quick")).replace(nx=8, ny=8, fluid_model="injection", injection_rate=0.0069, damping=5e6,
                                        threshold_tensile=1.0, threshold_shear=1.0, threshold_angle=1.0,
-                                       loading=loading, t_end=20.0, **over)
+                                       loading=loading, t_end=20.0, quasi_static_sync_every=0.05, **over)
     sim = hf.Simulation(cfg)
     sim.run(record_every=1.0, snapshot_every=None, checkpoint_every=None)
     return sim
@@ -136,7 +136,7 @@ def test_quasi_static_follows_the_dynamic_ramp_in_far_fewer_steps():
     dyn = _ramp("dynamic").result().history
     qs_sim = _ramp("quasi_static")
     qs = qs_sim.result().history
-    # Records land on the same fluid times (the clock never steps past a target).
+    # Records land on the same fluid times (the clock lands every 0.05 s, the records are every 1 s).
     assert np.array_equal(dyn["t"].to_numpy(), qs["t"].to_numpy())
     # Eq. (14) with the rock at rest: p = rho_f g (q t - V) / S in both, to 1e-3 of p.
     assert np.allclose(qs["p"], dyn["p"], rtol=1e-3, atol=1e3)

@@ -7,6 +7,7 @@ name = sys.argv[1]
 over = json.loads(sys.argv[2]) if len(sys.argv) > 2 else {}
 rec = float(over.pop("_record", 0.05))
 tag = over.pop("_tag", "")
+over.setdefault("quasi_static_sync_every", rec)  # the clock lands on the records, as when measured
 cfg = hf.scenario(name).replace(**over)
 t0 = time.time()
 sim = hf.Simulation(cfg)

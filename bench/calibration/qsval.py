@@ -4,7 +4,7 @@ n = int(sys.argv[1]); qf = float(sys.argv[2]); t_end = float(sys.argv[3])
 out = {}
 for loading in ["dynamic", "quasi_static"]:
     cfg = hf.scenario("fig11-cal").replace(nx=n, ny=n, injection_rate=0.0069 * qf, t_end=t_end, loading=loading,
-                                           leakoff_spacing=2.0)
+                                           leakoff_spacing=2.0, quasi_static_sync_every=t_end / 200)
     w = time.time(); sim = hf.Simulation(cfg)
     res = sim.run(record_every=t_end / 200, snapshot_every=None, checkpoint_every=None)
     h = res.history; ev = res.events

@@ -1,6 +1,6 @@
 """The tectonic normal stress on the wet sides of an arrested crack (Figs. 8-9).
 
-Runs a scenario to its stop (recorded every 0.1 s) and prints one JSON line: the stop, the
+Runs a scenario to its stop (the quasi-static clock landing, and recording, every 0.1 s) and prints one JSON line: the stop, the
 pressure, the broken beams, the x/y extent of the fluid fracture, its area A (hole included) and
 h A, and over the wet polygon sides more than 6 m from the hole (its first ring left out), weighted
 by length: the mean |sin theta| (theta the side's angle to x) and the mean normal stress
@@ -19,7 +19,9 @@ import hydrofrac as hf
 from hydrofrac import analysis
 
 name, seed = sys.argv[1], int(sys.argv[2])
-cfg = hf.scenario(name).replace(seed=seed)
+# The clock lands every 0.1 s, the records' interval (docs/MODEL.md §11): the 55x55 runs of
+# docs/CALIBRATION.md were measured so.
+cfg = hf.scenario(name).replace(seed=seed, quasi_static_sync_every=0.1)
 if len(sys.argv) > 3:
     cfg = cfg.replace(nx=int(sys.argv[3]), ny=int(sys.argv[3]))
 start = time.time()

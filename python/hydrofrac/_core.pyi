@@ -26,8 +26,9 @@ class Simulation:
     def step(self, n: int, until: Optional[float] = None) -> int:
         """Advance up to n steps with the GIL released (checks Ctrl-C every chunk).
         Returns the number of steps done (fewer if a stop rule fired). With ``until`` (s), also
-        returns when the fluid time reaches it or when settling ends; the quasi-static fluid
-        clock never steps past it."""
+        returns when the fluid time reaches it or when settling ends. ``until`` does not cut a
+        step: the quasi-static clock lands only on multiples of ``quasi_static_sync_every`` and
+        on ``t_end``, so the step that reaches ``until`` may pass it."""
     @property
     def fluid_speedup(self) -> int:
         """Fluid-time step of the last step in units of dt (1 in dynamic loading)."""

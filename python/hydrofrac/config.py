@@ -140,6 +140,7 @@ class Config(BaseModel):
     quasi_static_max_speedup: int = _core("quasi_static_max_speedup")
     quasi_static_force_tolerance: float = _core("quasi_static_force_tolerance")
     quasi_static_quiet_steps: int = _core("quasi_static_quiet_steps")
+    quasi_static_sync_every: float = _core("quasi_static_sync_every")
     # --- run loop and outputs (Python only)
     record_every: float = _f(1.0, "Interval between history rows (s of fluid time)", gt=0)
     snapshot_every: Optional[float] = _f(10.0, "Interval between snapshots (s); None = only the last", gt=0)
@@ -216,7 +217,8 @@ TABLES: dict[str, tuple[str, ...]] = {
     "run": ("dt", "force_dt", "neighbor_skin", "t_end", "stop_at_equilibrium",
             "equilibrium_window", "equilibrium_tolerance", "target_volume",
             "stop_at_breakthrough", "loading", "quasi_static_max_speedup",
-            "quasi_static_force_tolerance", "quasi_static_quiet_steps", "record_every",
+            "quasi_static_force_tolerance", "quasi_static_quiet_steps", "quasi_static_sync_every",
+            "record_every",
             "snapshot_every", "checkpoint_every", "vtk"),
 }
 TABLE_OF = {key: table for table, keys in TABLES.items() for key in keys}

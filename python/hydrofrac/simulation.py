@@ -380,6 +380,10 @@ class Simulation:
         ``snapshot_every`` s (defaults from the config). With ``out_dir``: the run directory
         is written there, with ``checkpoint.h5`` every ``checkpoint_every`` s.
 
+        None of these choices changes the result. In quasi-static loading the clock lands only
+        on multiples of ``config.quasi_static_sync_every`` (and on ``t_end``), so a record, a
+        snapshot or an ``until`` between them is taken at the first step at or after its time.
+
         Ctrl-C raises :class:`RunInterrupted` (checkpoint written when out_dir is given);
         a divergence re-raises the core's ``SimulationError`` naming the last good checkpoint.
         """
@@ -455,7 +459,8 @@ class _RunLoop:
     def _next_target(self) -> tuple[int, float]:
         """(most steps, fluid time) of the next chunk: the core returns when the fluid time
         reaches the next record, snapshot, checkpoint or end time, or when settling ends (the
-        first row lands at t = 0); the quasi-static clock never steps past it."""
+        first row lands at t = 0). The target only returns control: a quasi-static step may pass
+        it (the clock lands on the config's sync multiples alone, so outputs never change a run)."""
         dt, t = self.core.dt, self.core.time
         if self.core.phase == "settling":
             return _MAX_CHUNK, 0.0

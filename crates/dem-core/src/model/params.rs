@@ -317,6 +317,10 @@ pub struct Params {
     pub quasi_static_force_tolerance: f64,
     /// Steps without a break before the fluid clock may speed up again.
     pub quasi_static_quiet_steps: u64,
+    /// Fluid-time interval (s) on whose multiples the quasi-static clock lands: it never steps
+    /// past one, nor past `t_end`, and nothing else (records, snapshots, checkpoints, the end of
+    /// a `run` call) cuts a step, so the outputs asked for cannot change the result.
+    pub quasi_static_sync_every: f64,
 }
 
 impl Default for Params {
@@ -374,6 +378,7 @@ impl Default for Params {
             quasi_static_max_speedup: 1000,
             quasi_static_force_tolerance: 5e-3,
             quasi_static_quiet_steps: 200,
+            quasi_static_sync_every: 1.0,
         }
     }
 }

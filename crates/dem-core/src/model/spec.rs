@@ -133,6 +133,10 @@ pub const PARAM_SPEC: &[ParamSpec] = &[
          threshold, at least 0.1), is below this fraction of the load scale (pressure or stress x mean polygon \
          size x h)"),
     spec!(quasi_static_quiet_steps, "steps", Domain::Integer { min: 0, max: i64::MAX as u64 }, "Steps without a break before the fluid clock may speed up"),
+    spec!(quasi_static_sync_every, "s", POSITIVE,
+        "The quasi-static clock lands on every multiple of this fluid time (and on t_end) and never steps past \
+         one; records asked at other times are taken at the first step at or after them, so the outputs never \
+         change the result"),
 ];
 
 /// The schema entry of `name`.

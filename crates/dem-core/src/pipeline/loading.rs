@@ -1,4 +1,5 @@
-//! The fluid clock of the quasi-static loading (docs/MODEL.md §11).
+//! The fluid clock of the quasi-static loading (docs/MODEL.md §11): how far a step advances
+//! the fluid time, and where it must land.
 //!
 //! The paper's fluid processes are slow (the injection raises the pressure by ~12 kPa/s) while
 //! the rock relaxes in well under a second, so in dynamic loading almost every step integrates
@@ -75,6 +76,16 @@ pub fn strain_lag(imbalance: f64, criticality: f64) -> f64 {
     imbalance * criticality.clamp(MIN_CRITICALITY, 1.0)
 }
 
+/// Steps of dt from `fluid_ticks` to the next time the quasi-static clock must land on: the
+/// next multiple of `quasi_static_sync_every` (strictly after now) or `t_end`, whichever comes
+/// first. Only the configuration decides it, so what a caller records cannot change a run.
+pub(crate) fn ticks_to_landing(fluid_ticks: u64, p: &Params) -> u64 {
+    let sync = ((p.quasi_static_sync_every / p.dt).round() as u64).max(1);
+    let next_sync = (fluid_ticks / sync + 1).saturating_mul(sync);
+    let end = if p.t_end.is_finite() { (p.t_end / p.dt).round() as u64 } else { u64::MAX };
+    next_sync.min(end).saturating_sub(fluid_ticks)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -134,5 +145,23 @@ mod tests {
         assert_eq!(c.advance(&p, false, 11.0 * tol, 0.0, u64::MAX), 50);
         assert_eq!(strain_lag(2.0, 3.0), 2.0);
         assert!(strain_lag(f64::NAN, 0.5).is_nan());
+    }
+
+    #[test]
+    fn lands_on_every_sync_multiple_and_on_the_end() {
+        let p = Params { dt: 1e-4, quasi_static_sync_every: 0.02, t_end: 0.05, ..qs() };
+        assert_eq!(ticks_to_landing(0, &p), 200);
+        assert_eq!(ticks_to_landing(199, &p), 1);
+        // On a landing, the next one is a whole interval on.
+        assert_eq!(ticks_to_landing(200, &p), 200);
+        assert_eq!(ticks_to_landing(401, &p), 99);
+        // t_end = 500 ticks comes before the multiple at 600.
+        assert_eq!(ticks_to_landing(450, &p), 50);
+        assert_eq!(ticks_to_landing(500, &p), 0);
+        // An interval below dt lands on every step.
+        let fine = Params { quasi_static_sync_every: 1e-6, t_end: f64::INFINITY, ..p };
+        assert_eq!(ticks_to_landing(12345, &fine), 1);
+        let open = Params { t_end: f64::INFINITY, ..p };
+        assert_eq!(ticks_to_landing(u64::MAX / 2, &open), 200 - (u64::MAX / 2) % 200);
     }
 }

@@ -160,8 +160,10 @@ impl Simulation {
     }
 
     /// Advances up to `n` steps, returning early when a stop rule fires, when the phase changes
-    /// (settling ends) or when the fluid time reaches `until` (s). The quasi-static clock never
-    /// steps past `until`, so records land on their times. Returns the steps done.
+    /// (settling ends) or when the fluid time reaches `until` (s). `until` only returns control:
+    /// it does not cut a step, so in quasi-static loading the step that reaches it may pass it
+    /// (the clock lands only on multiples of `quasi_static_sync_every` and on `t_end`, whatever
+    /// the caller asks for; docs/MODEL.md §11). Returns the steps done.
     pub fn advance(&mut self, n: u64, until: f64) -> Result<u64> {
         self.run_steps(n, until, true)
     }
@@ -174,7 +176,7 @@ impl Simulation {
                 if phase == Phase::Stopped || (phase == Phase::Running && self.state.time >= until - 0.5 * self.model.params.dt) {
                     return Ok(done);
                 }
-                self.step_once(until)?;
+                self.step_once()?;
                 if stop_at_phase_change && self.state.phase != phase {
                     return Ok(done + 1);
                 }
@@ -183,8 +185,8 @@ impl Simulation {
         })
     }
 
-    /// One step: the stages of the module doc, in order. `until` caps the fluid-time step.
-    fn step_once(&mut self, until: f64) -> Result<()> {
+    /// One step: the stages of the module doc, in order.
+    fn step_once(&mut self) -> Result<()> {
         let dt = self.model.params.dt;
         let damping = self.model.params.damping;
         if self.state.forces_stale {
@@ -209,7 +211,7 @@ impl Simulation {
         self.state.dissipated_energy += dissipated;
         let broke = self.timed(Stage::Breaking, Self::break_beams);
         let spread = self.timed(Stage::FluidRegion, |sim| sim.update_fluid_region(broke))?;
-        let ticks = self.timed(Stage::FluidClock, |sim| sim.advance_clock(broke, until))?;
+        let ticks = self.timed(Stage::FluidClock, |sim| sim.advance_clock(broke))?;
         self.timed(Stage::Leakoff, |sim| sim.update_leakoff(spread, ticks))?;
         self.timed(Stage::PressureLaw, Self::update_pressure);
         self.timed(Stage::StopRules, Self::apply_stop_rules);
@@ -370,7 +372,7 @@ impl Simulation {
 
     /// Advances the step counter and the clocks; ends settling (t = 0) when the rock has
     /// settled. Returns the fluid-time step in units of dt (0 while settling).
-    fn advance_clock(&mut self, broke: bool, until: f64) -> Result<u64> {
+    fn advance_clock(&mut self, broke: bool) -> Result<u64> {
         let dt = self.model.params.dt;
         self.state.step += 1;
         match self.state.phase {
@@ -384,12 +386,7 @@ impl Simulation {
             }
             Phase::Running => {
                 let p = &self.model.params;
-                let target = until.min(p.t_end);
-                let ticks_left = if target.is_finite() {
-                    ((target / dt).round() as u64).saturating_sub(self.state.fluid_ticks)
-                } else {
-                    u64::MAX
-                };
+                let ticks_left = super::loading::ticks_to_landing(self.state.fluid_ticks, p);
                 let (imbalance, criticality) = if p.loading == crate::model::Loading::QuasiStatic {
                     (self.imbalance(), crate::physics::breaking::criticality(&self.model.beams, p))
                 } else {

@@ -1,0 +1,79 @@
+"""Quasi-static loading: what a user records or where a run call ends cannot change the result.
+
+The quasi-static clock lands on the multiples of ``quasi_static_sync_every`` and on ``t_end``
+alone (docs/MODEL.md §11); records, snapshots and the ``until`` of a run call are taken at the
+first step at or after their time. The run is fig11-cal scaled down (6x6, the injection 50x
+faster): the clock speeds up during the ramp and 17 beams break after it, so the breaking (the
+part most sensitive to the step sequence) is compared too.
+"""
+import numpy as np
+import pytest
+
+import hydrofrac as hf
+
+
+def _final(sim: hf.Simulation) -> tuple:
+    core = sim._sim
+    return (core.time, core.step_count, core.pressure, core.n_broken, core.positions.tobytes(),
+            core.velocities.tobytes())
+
+
+def _config(**over) -> hf.Config:
+    return hf.scenario("fig11-cal").replace(nx=6, ny=6, injection_rate=0.0069 * 50, t_end=24.0,
+                                            leakoff_spacing=2.0, quasi_static_sync_every=0.1,
+                                            record_every=0.1, **over)
+
+
+@pytest.fixture(scope="module")
+def reference() -> tuple[hf.Simulation, hf.Result]:
+    """Recorded every 0.1 s, the same as its sync interval."""
+    sim = hf.Simulation(_config())
+    res = sim.run(snapshot_every=None, checkpoint_every=None)
+    return sim, res
+
+
+def test_the_reference_breaks_and_records_on_its_landings(reference):
+    sim, res = reference
+    cfg = sim.config
+    assert cfg.loading == "quasi_static" and cfg.record_every == cfg.quasi_static_sync_every
+    assert sim.n_broken >= 5
+    # The clock did speed up: far fewer steps than 24 s / dt.
+    assert sim._sim.step_count < 0.5 * cfg.t_end / cfg.dt
+    t = res.history["t"].to_numpy()
+    ticks = t / cfg.quasi_static_sync_every
+    assert np.allclose(ticks, np.round(ticks), rtol=0, atol=1e-9)
+    assert t[-1] == pytest.approx(cfg.t_end, abs=1e-12)
+
+
+def test_odd_record_and_snapshot_intervals_change_no_bit(reference):
+    sim, _ = reference
+    odd = hf.Simulation(_config())
+    res = odd.run(record_every=0.013, snapshot_every=0.037, checkpoint_every=None)
+    assert _final(odd) == _final(sim)
+    # The rows are taken at the first step at or after each 0.013 s, not on it.
+    t = res.history["t"].to_numpy()
+    assert len(t) > 10 and np.all(np.diff(t) > 0)
+    assert not np.allclose(t / 0.013, np.round(t / 0.013), rtol=0, atol=1e-9)
+
+
+def test_a_run_stopped_and_continued_at_odd_times_changes_no_bit(reference):
+    sim, _ = reference
+    split = hf.Simulation(_config())
+    for until in (3.17, 10.493, 20.0001, None):
+        split.run(until=until, snapshot_every=None, checkpoint_every=None)
+    assert _final(split) == _final(sim)
+
+
+def test_the_sync_interval_is_a_parameter_of_the_run(reference):
+    """A coarser sync interval lets the clock take longer steps: another step sequence (the
+    key is not ignored), recorded on its own landings."""
+    sim, _ = reference
+    coarse = hf.Simulation(_config().replace(quasi_static_sync_every=1.0))
+    coarse.run(snapshot_every=None, checkpoint_every=None)
+    assert coarse._sim.step_count != sim._sim.step_count
+    assert coarse._sim.time == pytest.approx(sim.config.t_end, abs=1e-12)
+
+
+def test_bad_sync_interval_names_the_field():
+    with pytest.raises(hf.ConfigError, match=r"^quasi_static_sync_every: "):
+        hf.scenario("quick").replace(quasi_static_sync_every=0.0)
