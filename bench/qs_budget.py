@@ -2,8 +2,8 @@
 
     python bench/qs_budget.py [scenario] [key=value ...] [--save trace.npz]
 
-Steps the core one step at a time, capping the fluid clock at the same 5 s record times as
-`hydrofrac run` (so the step count matches the CLI run), and logs each step's fluid-time step
+Steps the core one step at a time (the clock lands where the config's quasi_static_sync_every
+says, as in `hydrofrac run`, so the step count matches the CLI run), and logs each step's fluid-time step
 (`fluid_speedup`), fluid time and broken-beam count. Prints the steps by clock speed-up, by phase
 of the run (before the first break, between the first and the last break, after the last), and
 the recovery after each break: the steps from a break until the speed-up is back at its maximum

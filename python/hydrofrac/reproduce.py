@@ -124,7 +124,9 @@ def shrink(cfg: Config, scale: Scale) -> Config:
         changes.update(nx=min(cfg.nx, scale.cells), ny=min(cfg.ny, scale.cells))
     if scale.t_end is not None:
         t_end = scale.t_end if cfg.t_end is None else min(cfg.t_end, scale.t_end)
+        # The quasi-static clock lands on the shrunk records, as it lands on the full run's.
         changes.update(t_end=t_end, record_every=min(cfg.record_every, t_end / 100),
+                       quasi_static_sync_every=min(cfg.quasi_static_sync_every, t_end / 100),
                        snapshot_every=t_end / 4, settle_max_time=min(cfg.settle_max_time, t_end))
     return cfg.replace(**changes)
 

@@ -407,8 +407,9 @@ class Simulation:
 
 
 class _RunLoop:
-    """One call of ``Simulation.run``: steps in chunks that land on the next record,
-    snapshot, checkpoint or end time; records; handles Ctrl-C and divergence."""
+    """One call of ``Simulation.run``: steps in chunks up to the next record, snapshot,
+    checkpoint or end time (in quasi-static loading the chunk's last step may pass it);
+    records; handles Ctrl-C and divergence."""
 
     def __init__(self, sim: Simulation, until: Optional[float], record_every: float,
                  snapshot_every: Optional[float], checkpoint_every: Optional[float],

@@ -413,5 +413,8 @@ mod tests {
         let p = Params { dt: f64::NAN, ..Params::default() };
         assert!(p.validate().unwrap_err().to_string().starts_with("dt:"));
         assert!(FluidModel::parse("water").unwrap_err().to_string().contains("none, constant"));
+        let p = Params { loading: Loading::QuasiStatic, quasi_static_sync_every: 0.5e-4, ..Params::default() };
+        assert!(p.validate().unwrap_err().to_string().starts_with("quasi_static_sync_every: must be at least dt"));
+        Params { loading: Loading::Dynamic, ..p }.validate().unwrap();
     }
 }

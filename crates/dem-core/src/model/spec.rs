@@ -206,6 +206,15 @@ impl Params {
             let spec = param_spec(name).ok_or_else(|| DemError::param(name, "missing from the parameter schema"))?;
             spec.check(&value)?;
         }
+        // The quasi-static clock lands on whole steps of dt (pipeline/loading.rs rounds the
+        // interval to the nearest number of steps); below one step it would land on every step,
+        // which is dynamic loading in disguise.
+        if self.loading == super::Loading::QuasiStatic && self.quasi_static_sync_every < self.dt * (1.0 - 1e-9) {
+            return Err(DemError::param(
+                "quasi_static_sync_every",
+                format!("must be at least dt ({} s) in quasi-static loading, got {}", self.dt, self.quasi_static_sync_every),
+            ));
+        }
         Ok(())
     }
 }

@@ -78,7 +78,9 @@ pub fn strain_lag(imbalance: f64, criticality: f64) -> f64 {
 
 /// Steps of dt from `fluid_ticks` to the next time the quasi-static clock must land on: the
 /// next multiple of `quasi_static_sync_every` (strictly after now) or `t_end`, whichever comes
-/// first. Only the configuration decides it, so what a caller records cannot change a run.
+/// first. Only the configuration decides it, so what a caller records cannot change a run. An
+/// interval that is not a whole number of steps is rounded to the nearest one (at least one;
+/// `Params::validate` refuses an interval below dt).
 pub(crate) fn ticks_to_landing(fluid_ticks: u64, p: &Params) -> u64 {
     let sync = ((p.quasi_static_sync_every / p.dt).round() as u64).max(1);
     let next_sync = (fluid_ticks / sync + 1).saturating_mul(sync);
