@@ -116,3 +116,13 @@ def test_bad_options_are_one_line_usage_errors(cli, tmp_path, args, needle):
     assert code == 2
     assert needle in stderr and len(stderr.strip().splitlines()) == 1
     assert not (tmp_path / "R.md").exists() and not (tmp_path / "o").exists()
+
+
+def test_quick_scale_lands_the_clock_on_its_shrunk_records():
+    """``--quick`` spreads the records over the short run; the quasi-static clock must land on
+    them as it lands on the full run's (docs/MODEL.md §11), not on the full run's 5 s."""
+    cfg = hf.scenario("fig11-cal")
+    quick = rp.shrink(cfg, rp.Scale("quick", 10, 2.0, (8,), (1,)))
+    assert quick.t_end == 2.0 and quick.record_every == pytest.approx(0.02)
+    assert quick.quasi_static_sync_every == quick.record_every
+    assert cfg.quasi_static_sync_every == cfg.record_every == 5.0
