@@ -7,7 +7,8 @@ by length: the mean |sin theta| (theta the side's angle to x) and the mean norma
 sigma_n = sigma_y cos^2 theta + sigma_x sin^2 theta, its 90th percentile and maximum, and the
 share of the wet length whose sigma_n exceeds the fluid pressure.
 
-usage: python wet_sides_stress.py fig8c-cal SEED [N]      (N x N cells; default the scenario's)
+usage: python wet_sides_stress.py fig8c-cal SEED [N] [key=value ...]
+       (N x N cells, default the scenario's; key=value: further config overrides, value as JSON)
 """
 import json
 import sys
@@ -24,6 +25,8 @@ name, seed = sys.argv[1], int(sys.argv[2])
 cfg = hf.scenario(name).replace(seed=seed, quasi_static_sync_every=0.1)
 if len(sys.argv) > 3:
     cfg = cfg.replace(nx=int(sys.argv[3]), ny=int(sys.argv[3]))
+overrides = {k: json.loads(v) for k, v in (a.split("=", 1) for a in sys.argv[4:])}
+cfg = cfg.replace(**overrides)
 start = time.time()
 sim = hf.Simulation(cfg)
 res = sim.run(record_every=0.1, snapshot_every=None, checkpoint_every=None)
@@ -36,11 +39,13 @@ theta = np.arctan2(direction[:, 1], direction[:, 0])
 far = np.hypot(*(0.5 * (sides[:, :2] + sides[:, 2:]) - centre).T) > 6.0
 sigma_n = cfg.sigma_y * np.cos(theta) ** 2 + cfg.sigma_x * np.sin(theta) ** 2
 w, s = length[far], sigma_n[far]
+# A crack that never left the hole's ring has no such sides: its side statistics are None.
+stat = (lambda f: float(f())) if far.any() else (lambda f: None)
 print(json.dumps(dict(
-    scenario=name, seed=seed, n=cfg.nx, stop=res.stop_reason, p_MPa=sim.pressure / 1e6,
+    scenario=name, seed=seed, n=cfg.nx, overrides=overrides, stop=res.stop_reason, p_MPa=sim.pressure / 1e6,
     broken=sim.n_broken, x_over_y=analysis.anisotropy(res, source="fluid"), area_m2=sim.fracture_area,
     h_area_m3=cfg.thickness * sim.fracture_area, wet_sides=int(far.sum()),
-    mean_abs_sin=float((w * np.abs(np.sin(theta[far]))).sum() / w.sum()),
-    sigma_n_mean_MPa=float((w * s).sum() / w.sum() / 1e6),
-    sigma_n_p90_MPa=float(np.quantile(s, 0.9) / 1e6), sigma_n_max_MPa=float(s.max() / 1e6),
-    share_above_p=float(w[s > sim.pressure].sum() / w.sum()), wall_s=round(time.time() - start))))
+    mean_abs_sin=stat(lambda: (w * np.abs(np.sin(theta[far]))).sum() / w.sum()),
+    sigma_n_mean_MPa=stat(lambda: (w * s).sum() / w.sum() / 1e6),
+    sigma_n_p90_MPa=stat(lambda: np.quantile(s, 0.9) / 1e6), sigma_n_max_MPa=stat(lambda: s.max() / 1e6),
+    share_above_p=stat(lambda: w[s > sim.pressure].sum() / w.sum()), wall_s=round(time.time() - start))))

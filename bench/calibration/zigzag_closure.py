@@ -15,6 +15,7 @@ that sigma_x adds.
 usage: python bench/calibration/zigzag_closure.py [N] [half_length_m] [seed] [p_MPa ...]
                                                   [--sigma-x MPa,MPa,...]   (default 34.5,103.5)
                                                   [--t-end s]               (default 1.5)
+                                                  [--jitter J]              (default 1, the paper's)
 """
 import sys
 import time
@@ -28,6 +29,11 @@ if "--sigma-x" in args:
     sigmas = [float(v) * 1e6 for v in args[k + 1].split(",")]
     del args[k:k + 2]
 t_end = 1.5
+jitter = 1.0
+if "--jitter" in args:
+    k = args.index("--jitter")
+    jitter = float(args[k + 1])
+    del args[k:k + 2]
 if "--t-end" in args:
     k = args.index("--t-end")
     t_end = float(args[k + 1])
@@ -41,7 +47,7 @@ pressures = [float(x) * 1e6 for x in args[3:]] or [40e6, 45e6, 50e6, 55e6, 60e6]
 def opening(sigma_x: float, p: float) -> tuple[float, float, int]:
     """(area just after the cut, area at rest, beams cut) for the pre-cut crack at pressure p."""
     cfg = hf.scenario("fig8c-cal").replace(
-        nx=n, ny=n, seed=seed, sigma_x=sigma_x, fluid_model="constant", p0=p, threshold_tensile=1.0,
+        nx=n, ny=n, seed=seed, jitter=jitter, sigma_x=sigma_x, fluid_model="constant", p0=p, threshold_tensile=1.0,
         threshold_shear=1.0, threshold_angle=1.0, loading="dynamic", stop_at_equilibrium=False,
         stop_at_breakthrough=False, t_end=t_end)
     sim = hf.Simulation(cfg)
@@ -62,7 +68,7 @@ for sigma_x in sigmas:
     for p in pressures:
         start = time.time()
         area_cut, area, cut, area_before = opening(sigma_x, p)
-        print(f"N={n} a={half_length:g} m seed={seed} sigma_x={sigma_x / 1e6:6.1f} sigma_y=34.5 MPa "
+        print(f"N={n} a={half_length:g} m seed={seed} jitter={jitter:g} sigma_x={sigma_x / 1e6:6.1f} sigma_y=34.5 MPa "
               f"p={p / 1e6:5.1f} MPa  beams cut {cut:3d}  A0={area_cut:8.3f}  A={area:8.3f}  "
               f"A-A0={area - area_cut:8.3f} m^2 (0.5 s before the end {area_before - area_cut:8.3f})  "
               f"({time.time() - start:.0f} s)", flush=True)
