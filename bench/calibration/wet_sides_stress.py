@@ -1,8 +1,8 @@
 """The tectonic normal stress on the wet sides of an arrested crack (Figs. 8-9).
 
-Runs a scenario to its stop (the quasi-static clock landing, and recording, every 0.1 s) and prints one JSON line: the stop, the
-pressure, the broken beams, the x/y extent of the fluid fracture, its area A (hole included) and
-h A, and over the wet polygon sides more than 6 m from the hole (its first ring left out), weighted
+Runs a scenario to its stop (the quasi-static clock landing, and recording, every 0.1 s) and
+prints one JSON line: the stop, the pressure, the broken beams, the x/y extent of the fluid
+fracture, its area A (hole included) and h A, and over the wet polygon sides more than 6 m from the hole (its first ring left out), weighted
 by length: the mean |sin theta| (theta the side's angle to x) and the mean normal stress
 sigma_n = sigma_y cos^2 theta + sigma_x sin^2 theta, its 90th percentile and maximum, and the
 share of the wet length whose sigma_n exceeds the fluid pressure.

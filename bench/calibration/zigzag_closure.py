@@ -8,44 +8,37 @@ sides, which zigzag, and the inclined ones carry sigma_x too. This measures it d
 calibrated rock of fig8c-cal (bonds cemented under the stress, elastic far field), unbreakable,
 a crack pre-cut along x through the hole (every beam whose line of centres crosses the segment),
 filled at a constant pressure p, run to rest; printed: the opening area A - A_0 (A_0 just after
-the cut) against p, for sigma_x = sigma_y and for sigma_x = 3 sigma_y. Where the opening meets
-zero is the pressure that holds the crack open; its shift between the two rows is the closure
-that sigma_x adds.
+the cut) against p for each sigma_x, and the same 0.5 s before the end (whether it is at rest).
+Under equal stresses the opening is linear in p - sigma_y, as LEFM's; how much less the crack
+opens under a larger sigma_x is what sigma_x takes of the net pressure.
 
 usage: python bench/calibration/zigzag_closure.py [N] [half_length_m] [seed] [p_MPa ...]
                                                   [--sigma-x MPa,MPa,...]   (default 34.5,103.5)
                                                   [--t-end s]               (default 1.5)
                                                   [--jitter J]              (default 1, the paper's)
 """
-import sys
+import argparse
 import time
 
 import hydrofrac as hf
 
-args = sys.argv[1:]
-sigmas = [34.5e6, 103.5e6]
-if "--sigma-x" in args:
-    k = args.index("--sigma-x")
-    sigmas = [float(v) * 1e6 for v in args[k + 1].split(",")]
-    del args[k:k + 2]
-t_end = 1.5
-jitter = 1.0
-if "--jitter" in args:
-    k = args.index("--jitter")
-    jitter = float(args[k + 1])
-    del args[k:k + 2]
-if "--t-end" in args:
-    k = args.index("--t-end")
-    t_end = float(args[k + 1])
-    del args[k:k + 2]
-n = int(args[0]) if len(args) > 0 else 35
-half_length = float(args[1]) if len(args) > 1 else 30.0
-seed = int(args[2]) if len(args) > 2 else 1
-pressures = [float(x) * 1e6 for x in args[3:]] or [40e6, 45e6, 50e6, 55e6, 60e6]
+parser = argparse.ArgumentParser(description="Opening of a pre-cut crack along x against p.")
+parser.add_argument("n", nargs="?", type=int, default=35, help="N x N cells")
+parser.add_argument("half_length", nargs="?", type=float, default=30.0, help="half-length of the cut (m)")
+parser.add_argument("seed", nargs="?", type=int, default=1)
+parser.add_argument("pressures", nargs="*", type=float, default=[40, 45, 50, 55, 60], help="p (MPa)")
+parser.add_argument("--sigma-x", default="34.5,103.5", help="sigma_x values (MPa), comma-separated")
+parser.add_argument("--t-end", type=float, default=1.5, help="fluid time to run after the cut (s)")
+parser.add_argument("--jitter", type=float, default=1.0, help="lattice jitter (1: the paper's)")
+args = parser.parse_args()
+n, half_length, seed, t_end, jitter = args.n, args.half_length, args.seed, args.t_end, args.jitter
+sigmas = [float(v) * 1e6 for v in args.sigma_x.split(",")]
+pressures = [p * 1e6 for p in args.pressures]
 
 
-def opening(sigma_x: float, p: float) -> tuple[float, float, int]:
-    """(area just after the cut, area at rest, beams cut) for the pre-cut crack at pressure p."""
+def opening(sigma_x: float, p: float) -> tuple[float, float, int, float]:
+    """(area just after the cut, area at the end, beams cut, area 0.5 s before the end) for the
+    pre-cut crack at pressure p."""
     cfg = hf.scenario("fig8c-cal").replace(
         nx=n, ny=n, seed=seed, jitter=jitter, sigma_x=sigma_x, fluid_model="constant", p0=p, threshold_tensile=1.0,
         threshold_shear=1.0, threshold_angle=1.0, loading="dynamic", stop_at_equilibrium=False,
