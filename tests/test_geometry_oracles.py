@@ -341,3 +341,26 @@ def test_one_site_per_lattice_square(nx, ny, cell, seed):
     assert np.array_equal(iy * nx + ix, np.arange(nx * ny))
     # jittered: not the lattice centres
     assert np.abs(sites - (np.c_[ix, iy] + 0.5) * cell).max() > 0.01 * cell
+
+
+def _share_of_side_length_near_axes(cells: list[np.ndarray]) -> float:
+    """Share of the cells' side length within 22.5 degrees of the x or y axis (0.5 if isotropic)."""
+    d = np.concatenate([np.roll(c, -1, axis=0) - c for c in cells])
+    length = np.hypot(d[:, 0], d[:, 1])
+    angle = np.degrees(np.arctan2(np.abs(d[:, 1]), np.abs(d[:, 0])))  # folded into [0, 90]
+    near = (angle < 22.5) | (angle > 67.5)
+    return float(length[near].sum() / length.sum())
+
+
+def test_side_orientation_isotropic_at_the_papers_jitter_and_axis_bound_below_it():
+    # The paper's lattice (one site uniformly in each square) gives crack faces of every
+    # orientation, nearly as an isotropic one; a smaller jitter gathers the sides along the
+    # lattice axes (docs/CALIBRATION.md, Fig. 9), so it cannot serve as a smoother isotropic rock.
+    for seed in (1, 2, 3):
+        paper = _share_of_side_length_near_axes(hf.geometry.tessellate(30, 30, 4.8, seed).cells)
+        half = _share_of_side_length_near_axes(hf.geometry.tessellate(30, 30, 4.8, seed, jitter=0.5).cells)
+        assert abs(paper - 0.5) < 0.06, paper
+        assert half > 0.75, half
+    # A square lattice (the limit of no jitter) has every side on an axis.
+    squares = [np.array([[0, 0], [1, 0], [1, 1], [0, 1]], float) + [i, j] for i in range(3) for j in range(3)]
+    assert _share_of_side_length_near_axes(squares) == 1.0
