@@ -360,3 +360,14 @@ def test_seed_statistics_per_series():
     assert stats["mean"].tolist() == pytest.approx([1.1, 1.4, 2.0])
     assert stats["stderr"].iloc[0] == pytest.approx(np.std([1.0, 1.2], ddof=1) / np.sqrt(2))
     assert stats["n"].tolist() == [2, 2, 2]
+
+
+def test_statistics_lines_count_the_points_without_a_value():
+    from hydrofrac.sweep_plots import statistics_lines
+
+    summary = pd.DataFrame({"nx": [40, 40, 40, 50, 50], "status": ["ok", "ok", "ok", "ok", "failed"],
+                            "fractal_dimension": [1.2, float("nan"), 1.4, 1.25, float("nan")]})
+    lines = statistics_lines(summary, "nx", "fractal_dimension")
+    assert lines[0].startswith("fractal_dimension by nx")
+    assert lines[1] == f"  nx 40: 1.3 +- {0.1:.4g} (n = 2; 1 of 3 without a value)"  # std of 1.2, 1.4 is sqrt(0.02)
+    assert lines[2] == "  nx 50: 1.25 (n = 1)"  # a failed point is not "without a value"

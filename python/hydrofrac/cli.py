@@ -334,6 +334,11 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         except Exception as err:  # never lose a sweep to a figure
             print(f"hydrofrac: warning: plotting failed ({type(err).__name__}: {_one_line(err)})",
                   file=sys.stderr)
+    if spec.plot:
+        from .sweep_plots import statistics_lines
+
+        for line in statistics_lines(result.summary, spec.plot["x"], spec.plot["y"], spec.plot.get("series", ())):
+            print(f"hydrofrac: {line}")
     failed = result.summary[result.summary["status"] != "ok"]
     print(f"hydrofrac: {len(result.summary) - len(failed)} ok, {len(failed)} failed "
           f"({result.n_skipped} done earlier); summary in {out / 'summary.csv'}")

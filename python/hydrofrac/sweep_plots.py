@@ -15,7 +15,7 @@ from matplotlib.figure import Figure
 
 from .plotting import _new_figure, _save, _styled
 
-__all__ = ["seed_statistics", "sweep_figure", "plot_sweep"]
+__all__ = ["seed_statistics", "statistics_lines", "sweep_figure", "plot_sweep"]
 
 LABELS = {"nx": "polygons per side (array nx x nx)", "n_broken": "broken beams",
           "fracture_area": "fracture area A - A$_0$ (m$^2$)", "peak_pressure": "peak pressure (Pa)",
@@ -35,6 +35,25 @@ def seed_statistics(summary: pd.DataFrame, x: str, y: str, series: Sequence[str]
     stats = pd.DataFrame({"mean": grouped.mean(), "stderr": grouped.std(ddof=1) / np.sqrt(grouped.count()),
                           "n": grouped.count()})
     return stats.reset_index().sort_values(keys).reset_index(drop=True)
+
+
+def statistics_lines(summary: pd.DataFrame, x: str, y: str, series: Sequence[str] = ()) -> list[str]:
+    """What the sweep's figure shows, as text: a header, then one line per value of ``x`` (and
+    of the ``series`` keys) with the mean +- standard error of ``y`` and n, and how many ``ok``
+    points there have no finite ``y`` (e.g. no fracture, hence no fractal dimension), so that a
+    mean over fewer seeds than were run is never silent."""
+    stats = seed_statistics(summary, x, y, series)
+    keys = [*series, x]
+    ok = summary[summary["status"] == "ok"]
+    lines = [f"{y} by {', '.join(keys)} (mean +- standard error over the seeds):"]
+    for row in stats.to_dict("records"):  # keeps each column's type (iterrows would make 40 a 40.0)
+        where = np.logical_and.reduce([ok[k] == row[k] for k in keys])
+        missing = int((~np.isfinite(ok.loc[where, y].astype(float))).sum())
+        label = " ".join(f"{k} {row[k]}" for k in keys)
+        stderr = "" if not np.isfinite(row["stderr"]) else f" +- {row['stderr']:.4g}"
+        note = f"; {missing} of {missing + int(row['n'])} without a value" if missing else ""
+        lines.append(f"  {label}: {row['mean']:.4g}{stderr} (n = {int(row['n'])}{note})")
+    return lines
 
 
 @_styled
