@@ -292,7 +292,7 @@ def test_bundled_sweeps_are_the_papers_figures(real_core, cli):
     fig6 = load_sweep("fig6", scenario=None if "fig4-cal" in have else "fig4")
     fig8 = load_sweep("fig8", scenario=None if "fig8c-cal" in have else "fig8c")
     sizes = sorted({(p.values["nx"], p.values["ny"]) for p in fig6.points()})
-    assert sizes == [(10, 10), (20, 20), (30, 30), (50, 50), (100, 100)]
+    assert sizes == [(10, 10), (20, 20), (30, 30), (40, 40), (50, 50), (100, 100)]
     for p in fig6.points():  # every array models the same rock, with dt under the critical step
         cfg = fig6.base.replace(**p.overrides)
         assert cfg.nx * cfg.cell == pytest.approx(96.0)
@@ -369,5 +369,5 @@ def test_statistics_lines_count_the_points_without_a_value():
                             "fractal_dimension": [1.2, float("nan"), 1.4, 1.25, float("nan")]})
     lines = statistics_lines(summary, "nx", "fractal_dimension")
     assert lines[0].startswith("fractal_dimension by nx")
-    assert lines[1] == f"  nx 40: 1.3 +- {0.1:.4g} (n = 2; 1 of 3 without a value)"  # std of 1.2, 1.4 is sqrt(0.02)
+    assert lines[1] == "  nx 40: 1.30 +- 0.10 (n = 2; 1 of 3 without a value)"  # sample std of 1.2, 1.4: sqrt(0.02)
     assert lines[2] == "  nx 50: 1.25 (n = 1)"  # a failed point is not "without a value"

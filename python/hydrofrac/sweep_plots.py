@@ -37,6 +37,15 @@ def seed_statistics(summary: pd.DataFrame, x: str, y: str, series: Sequence[str]
     return stats.reset_index().sort_values(keys).reset_index(drop=True)
 
 
+def _mean_and_error(mean: float, stderr: float) -> str:
+    """``mean +- stderr`` with the error to two significant digits and the mean to the same
+    decimal place (``1.2440 +- 0.0043``); the mean alone to 4 digits without a finite error."""
+    if not (np.isfinite(stderr) and stderr > 0 and np.isfinite(mean)):
+        return f"{mean:.4g}"
+    decimals = max(0, 1 - int(math.floor(math.log10(stderr))))
+    return f"{mean:.{decimals}f} +- {stderr:.{decimals}f}"
+
+
 def statistics_lines(summary: pd.DataFrame, x: str, y: str, series: Sequence[str] = ()) -> list[str]:
     """What the sweep's figure shows, as text: a header, then one line per value of ``x`` (and
     of the ``series`` keys) with the mean +- standard error of ``y`` and n, and how many ``ok``
@@ -50,9 +59,8 @@ def statistics_lines(summary: pd.DataFrame, x: str, y: str, series: Sequence[str
         where = np.logical_and.reduce([ok[k] == row[k] for k in keys])
         missing = int((~np.isfinite(ok.loc[where, y].astype(float))).sum())
         label = " ".join(f"{k} {row[k]}" for k in keys)
-        stderr = "" if not np.isfinite(row["stderr"]) else f" +- {row['stderr']:.4g}"
         note = f"; {missing} of {missing + int(row['n'])} without a value" if missing else ""
-        lines.append(f"  {label}: {row['mean']:.4g}{stderr} (n = {int(row['n'])}{note})")
+        lines.append(f"  {label}: {_mean_and_error(row['mean'], row['stderr'])} (n = {int(row['n'])}{note})")
     return lines
 
 
