@@ -103,6 +103,29 @@ def test_injection_efficiency_is_the_stored_volume():
     assert analysis.efficiency(res) == pytest.approx(float(stored.iloc[-1] / injected.iloc[-1]), rel=1e-9)
 
 
+def test_injection_has_the_three_stages_of_fig_11():
+    """fig11-cal at 10x10 with the injection 4x faster (t_end 650 s for the paper's 2600 s):
+    stage 1 a linear, lossless ramp (slope rho_f g q / S of the sealed well, Eq. 14), stage 2
+    the cracking, stage 3 a pressure that stays within 5 % of its final level, without a break,
+    over the last fifth of the run or more, with the lost rate at q (measured: breakdown
+    213.9 s, i.e. 856 s at the paper's rate; cracking to 285.6 s; stable from 495 s; 1.04 q)."""
+    from hydrofrac import analysis
+
+    cfg = hf.scenario("fig11-cal").replace(nx=10, ny=10, injection_rate=0.0069 * 4, t_end=650.0,
+                                           leakoff_spacing=2.0, quasi_static_sync_every=1.25)
+    res = hf.Simulation(cfg).run(record_every=1.25, snapshot_every=None, checkpoint_every=None)
+    st, h = analysis.stages(res), analysis.fluid_history(res)
+    t, p = h["t"].to_numpy(), h["p"].to_numpy()
+    ramp = (t > 0) & (t < st.t_break)
+    slope, _ = np.polyfit(t[ramp], p[ramp], 1)
+    assert slope == pytest.approx(cfg.fluid_density * cfg.gravity * cfg.injection_rate / cfg.column_section, rel=0.01)
+    assert h["V_lost"][ramp].max() == 0.0  # the sealed well loses nothing before the fracture
+    breaks = res.events["time"].to_numpy()
+    assert len(breaks) >= 10 and st.t_break < breaks.max() <= st.t_stable  # stage 2: the cracking
+    assert st.t_stable <= 0.8 * st.t_end and st.p_peak > 1.2 * st.p_equilibrium
+    assert h["q_lost"].iloc[-1] == pytest.approx(cfg.injection_rate, rel=0.1)
+
+
 def test_column_law_fracture_grows_in_steps_from_47_mpa():
     """fig7-cal at 12x12: breaking starts below 47 MPa and the pressure falls in separate drops
     (breaks) with pauses between them, while the area grows."""
@@ -122,6 +145,13 @@ def test_column_law_fracture_grows_in_steps_from_47_mpa():
     assert len(between) > 5 and np.min(np.abs(between[5:] - between[:-5])) < 0.2
     volume = h["V"].to_numpy()
     assert volume[-1] > 3.0 and np.all(np.diff(volume) > -0.05 * volume[-1])
+    # Area and perimeter grow in steps (Fig. 7): the perimeter jumps (> 0.5 m) only in record
+    # intervals with a break and stays flat (< 0.5 m) in those without; the area jumps too.
+    breaks = np.diff(h["n_broken"].to_numpy()) > 0
+    perimeter_step, area_step = np.diff(h["perimeter"].to_numpy()), np.diff(h["area"].to_numpy())
+    assert np.sum(perimeter_step > 0.5) >= 5 and np.all(breaks[perimeter_step > 0.5])
+    assert np.max(np.abs(perimeter_step[~breaks])) < 0.5
+    assert np.sum(area_step > 0.5) >= 5 and h["perimeter"].iloc[-1] > 3 * h["perimeter"].iloc[0]
     assert res.stop_reason in ("breakthrough", "equilibrium")
 
 

@@ -177,6 +177,9 @@ def test_cli_run_quick_produces_loadable_files(real_core, tmp_path):
     res = hf.load_result(out)
     assert len(res.history) > 0 and res.stop_reason is not None
     assert (out / "checkpoint.h5").is_file() and (out / "fracture.pvd").is_file()
+    # The first look the README promises: a fracture grows from the hole.
+    assert len(res.events) >= 5 and res.history["n_broken"].iloc[-1] == len(res.events)
+    assert res.history["area"].iloc[-1] > res.history["area"].iloc[0]
 
 
 def test_sigint_leaves_a_loadable_checkpoint(real_core, tmp_path):
