@@ -300,6 +300,12 @@ def test_bundled_sweeps_are_the_papers_figures(real_core, cli):
     ratios = sorted({p.values["sigma_x"] / fig8.base.sigma_y for p in fig8.points()})
     assert ratios == pytest.approx([1.0, 2.0, 3.0]) and fig8.base.sigma_y == 34.5e6
     assert len(fig6.seeds) >= 5 and len(fig8.seeds) >= 5
+    swap = load_sweep("fig8-swap", scenario=None if "fig8c-cal" in have else "fig8c")
+    # Fig. 8's 3:1 turned by 90 degrees: the stresses exchanged, nothing else.
+    assert (swap.base.sigma_x, swap.base.sigma_y) == (fig8.base.sigma_y, 3 * fig8.base.sigma_y)
+    assert raw["fig8"]["scenario"] == tomllib.loads(
+        resources.files("hydrofrac").joinpath("sweeps/fig8-swap.toml").read_text())["scenario"]
+    assert len(swap.seeds) >= 5
     if "fig4-cal" not in have:  # the name resolves to the bundled file, which names fig4-cal
         code, _, err = cli("sweep", "fig6")
         assert code == 2 and "fig4-cal" in err

@@ -383,7 +383,7 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--set", action="append", metavar="NAME=VALUE")
     v.set_defaults(func=cmd_validate)
     sw = sub.add_parser("sweep", help="run an ensemble of runs on Dask (docs/SWEEPS.md)")
-    sw.add_argument("sweep", help="sweep TOML file or bundled sweep name (fig6, fig8)")
+    sw.add_argument("sweep", help="sweep TOML file or bundled sweep name (fig6, fig8, fig8-swap)")
     sw.add_argument("--out", help="sweep directory (default sweeps/<name>; a rerun skips finished points)")
     sw.add_argument("--workers", help="worker processes of the local cluster (default: the cores)")
     sw.add_argument("--scheduler", metavar="ADDRESS", help="submit to this Dask scheduler instead")
