@@ -36,14 +36,18 @@ FIG8_XY = {
             2.24, 2.80, 1.62, 2.29, 2.37, 2.36, 1.96, 3.34, 2.85],
 }
 
-# Fig. 9 (fig8c-cal / fig9-cal): arrest pressure (MPa) per seed where it was recorded per seed,
-# and the window's mean +- standard error over all its arrests.
+# Fig. 9 (fig8c-cal / fig9-cal, 3:1) and equal stresses (fig8a-cal, 1:1): arrest pressure (MPa)
+# per seed where it was recorded per seed, and the window's mean +- standard error over all its
+# arrests where only that was kept (45x45: the fig8 sweep; larger windows: wet_sides_stress.py).
 FIG9_SEEDS = {
     45: [58.2, 58.8, 56.3, 60.2, 60.4, 60.8, 58.2, 56.7, 57.8],  # seeds 1-5, 7-10 (6 reaches the edge)
     55: [58.85, 55.71, 50.57, 56.75, 58.16, 56.44, 56.40, 54.51, 56.32],  # seeds 11-19 (1-10: mean only)
-    65: [56.74, 51.93, 51.90],  # seeds 1-3
+    65: [56.74, 51.93, 51.90, 51.89, 54.13],  # seeds 1-5
+    85: [49.55, 48.90, 49.46, 49.01],  # seeds 1-4
 }
 FIG9_MEAN = {45: (58.6, 0.5, 9), 55: (56.0, 0.55, 19)}
+EQUAL_SEEDS = {65: [46.40, 42.58], 85: [40.67]}  # seeds 1-2; 1
+EQUAL_MEAN = {55: (47.6, 0.8, 10)}
 PAPER_FIG9 = (44.5, 5.0)
 
 
@@ -79,25 +83,37 @@ def fig8(ax):
     ax.legend(fontsize=8, loc="upper left")
 
 
-def fig9(ax):
-    windows = sorted(w for w in FIG9_SEEDS if FIG9_SEEDS[w] or w in FIG9_MEAN)
-    rng = np.random.default_rng(1)
+def _window_series(ax, per_seed, kept_means, color, label, rng):
+    windows = sorted(w for w in per_seed.keys() | kept_means.keys() if len(per_seed.get(w, ())) or w in kept_means)
     for w in windows:
-        seeds = np.asarray(FIG9_SEEDS[w])
+        seeds = np.asarray(per_seed.get(w, ()))
         if len(seeds):
-            ax.scatter(w + 0.6 * rng.standard_normal(len(seeds)), seeds, s=14, color="C0", alpha=0.6)
-    means = [FIG9_MEAN.get(w, (np.mean(FIG9_SEEDS[w]), stderr(FIG9_SEEDS[w]), len(FIG9_SEEDS[w]))) for w in windows]
+            ax.scatter(w + 0.6 * rng.standard_normal(len(seeds)), seeds, s=14, color=color, alpha=0.6)
+    means = []
+    for w in windows:
+        seeds = per_seed.get(w, ())
+        if w in kept_means:
+            means.append(kept_means[w])
+        else:
+            means.append((np.mean(seeds), stderr(seeds) if len(seeds) > 1 else 0.0, len(seeds)))
     ax.errorbar([w + 2 for w in windows], [m[0] for m in means], yerr=[m[1] for m in means], fmt="D-",
-                color="k", capsize=4, label="mean $\\pm$ standard error over the arrests")
+                color=color, mec="k", capsize=4, label=label)
     for w, m in zip(windows, means):
         ax.annotate(f"n={m[2]}", (w + 2, m[0]), textcoords="offset points", xytext=(6, 4), fontsize=8, color="0.35")
+
+
+def fig9(ax):
+    rng = np.random.default_rng(1)
+    _window_series(ax, FIG9_SEEDS, FIG9_MEAN, "C0", "3:1 (Fig. 9): seeds, mean $\\pm$ s.e.", rng)
+    _window_series(ax, EQUAL_SEEDS, EQUAL_MEAN, "C2", "1:1: seeds, mean $\\pm$ s.e.", rng)
     p, band = PAPER_FIG9
     ax.axhspan(p - band, p + band, color="C1", alpha=0.15, label="the paper: 44.5 $\\pm$ 5 MPa")
     ax.axhline(34.5, color="0.5", ls=":", lw=1, label="$\\sigma_y$ = 34.5 MPa (closure stress)")
+    ax.set_xlim(40, max(FIG9_SEEDS) + 8)
     ax.set_xlabel("window N x N (polygons of 4.8 m)")
     ax.set_ylabel("arrest pressure (MPa)")
     ax.set_title("Fig. 9: arrest pressure against the window")
-    ax.legend(fontsize=8, loc="lower left")
+    ax.legend(fontsize=8, loc="upper right")
 
 
 if __name__ == "__main__":
