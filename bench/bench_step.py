@@ -10,9 +10,12 @@ before and after for the per-stage split of the timed window.
     python bench/bench_step.py --sizes 25 --threads 1 --steps 4000
     python bench/bench_step.py --csv                 # one machine-readable line per case
 
-Scenarios: ``tectonic`` (the criterion bench: 69/34.5 MPa borders, column fluid at 50 MPa) and
+Scenarios: ``tectonic`` (the criterion bench: 69/34.5 MPa borders, column fluid at 50 MPa),
 ``peer`` (the Yade peer's loads: 10 MPa confinement, 15 MPa in the hole; see
-the peer benchmark's README, ``$HYDROFRAC_PEERS/yade/README.md``). Times are medians over the chunks (min in brackets).
+the peer benchmark's README, ``$HYDROFRAC_PEERS/yade/README.md``) and ``injection`` (the bundled
+``fig11-cal`` rock and fluid at N x N: constant-rate injection with the leak-off grid, its
+rasterization and solves, in dynamic loading, with the well's wall open so that the grid has a
+fluid boundary from the first step). Times are medians over the chunks (min in brackets).
 """
 from __future__ import annotations
 
@@ -27,6 +30,7 @@ import time
 SCENARIOS = {
     "tectonic": dict(sigma_x=69e6, sigma_y=34.5e6, fluid_model="column", p0=50e6),
     "peer": dict(sigma_x=10e6, sigma_y=10e6, fluid_model="column", p0=15e6),
+    "injection": None,  # built from the bundled fig11-cal (scenario_params)
 }
 DEFAULT_STEPS = {25: 4000, 50: 1000, 100: 300, 200: 100}
 
@@ -43,10 +47,20 @@ def resident_bytes() -> int:
     return 0
 
 
+def scenario_params(scenario: str, n: int) -> dict:
+    """The core parameters of one bench scenario at N x N."""
+    if scenario == "injection":
+        from hydrofrac.scenarios import scenario as bundled
+
+        cfg = bundled("fig11-cal").replace(nx=n, ny=n, well_wall="open", loading="dynamic")
+        return cfg.core_params()
+    return dict(SCENARIOS[scenario], nx=n, ny=n, stress_ramp_time=0.05, settle_max_time=0.05)
+
+
 def worker(n: int, steps: int, chunks: int, scenario: str) -> dict:
     from hydrofrac import _core
 
-    params = dict(SCENARIOS[scenario], nx=n, ny=n, stress_ramp_time=0.05, settle_max_time=0.05)
+    params = scenario_params(scenario, n)
     # Large rocks have smaller cells somewhere: keep the default step where it is stable, else
     # 0.9 of the critical one (reported in the result).
     dt_critical = _core.critical_dt(dict(params))

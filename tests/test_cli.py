@@ -169,6 +169,33 @@ def test_threads_sets_rayon_before_the_core_loads(fake_core, cli, tmp_path, monk
 
 
 # ------------------------------------------------------------------ compiled core
+_THREADS_PROBE = """
+import os, sys
+from hydrofrac.cli import main
+code = main(sys.argv[1:])
+print("THREADS", len(os.listdir("/proc/self/task")), code)
+"""
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc/self/task"), reason="counts threads in /proc")
+def test_threads_flag_sizes_the_worker_pool_although_the_core_is_loaded(real_core, tmp_path):
+    # The config loads the core's module (its schema) before --threads is read; the worker pool
+    # is built at the first step, so the flag must still decide its size.
+    counts = {}
+    for n in (1, 3):
+        args = ["run", "quick", "--out", tmp_path / f"t{n}", "--quiet", "--threads", str(n),
+                "--set", "t_end=0.002"]
+        proc = subprocess.run([sys.executable, "-c", _THREADS_PROBE, *map(str, args)], env=cli_env(),
+                              capture_output=True, text=True, timeout=300)
+        assert proc.returncode == 0, proc.stderr
+        assert "no effect" not in proc.stderr
+        line = [ln for ln in proc.stdout.splitlines() if ln.startswith("THREADS")][-1].split()
+        assert line[2] == "0"
+        counts[n] = int(line[1])
+    # Without effect both runs would have the same threads; each worker adds at least one.
+    assert counts[3] >= counts[1] + 2, counts
+
+
 def test_cli_run_quick_produces_loadable_files(real_core, tmp_path):
     out = tmp_path / "run"
     proc = run_cli_subprocess("run", "quick", "--out", out, "--quiet", "--threads", "2", timeout=300)

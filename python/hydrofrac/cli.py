@@ -142,8 +142,8 @@ def _set_threads(value: Optional[str]) -> None:
         n = 0
     if n < 1:
         raise UsageError(f"--threads: must be an integer >= 1, got {value!r}")
-    if "hydrofrac._core" in sys.modules:  # pragma: no cover - only when embedded
-        print("hydrofrac: warning: the core is already loaded; --threads has no effect", file=sys.stderr)
+    # The core's module is loaded by now (the config reads its schema), but its worker pool is
+    # built at the first step and reads RAYON_NUM_THREADS then: setting it here takes effect.
     os.environ["RAYON_NUM_THREADS"] = str(n)
 
 
