@@ -343,13 +343,21 @@ def test_one_site_per_lattice_square(nx, ny, cell, seed):
     assert np.abs(sites - (np.c_[ix, iy] + 0.5) * cell).max() > 0.01 * cell
 
 
-def _share_of_side_length_near_axes(cells: list[np.ndarray]) -> float:
-    """Share of the cells' side length within 22.5 degrees of the x or y axis (0.5 if isotropic)."""
-    d = np.concatenate([np.roll(c, -1, axis=0) - c for c in cells])
-    length = np.hypot(d[:, 0], d[:, 1])
-    angle = np.degrees(np.arctan2(np.abs(d[:, 1]), np.abs(d[:, 0])))  # folded into [0, 90]
-    near = (angle < 22.5) | (angle > 67.5)
-    return float(length[near].sum() / length.sum())
+def test_side_orientation_against_regular_polygons_and_squares():
+    # A regular 4096-gon has sides of every direction in equal length: the isotropic values,
+    # 0.5 near the axes and the mean |sin| over [0, 45 deg], (1 - cos 45 deg) / (pi / 4).
+    t = np.linspace(0.0, 2 * np.pi, 4096, endpoint=False) + 0.1
+    circle = hf.geometry.side_orientation([np.c_[np.cos(t), np.sin(t)]])
+    assert abs(circle.near_axes - 0.5) < 1e-3
+    assert abs(circle.zigzag - (1 - np.cos(np.pi / 4)) / (np.pi / 4)) < 1e-3
+    # Squares have every side on an axis and no zigzag; a square turned by 30 degrees has none
+    # near the axes and every x-ish side at 30 degrees.
+    squares = [np.array([[0, 0], [1, 0], [1, 1], [0, 1]], float) + [i, j] for i in range(3) for j in range(3)]
+    s = hf.geometry.side_orientation(squares)
+    assert (s.near_axes, s.zigzag) == (1.0, 0.0)
+    c, d = np.cos(np.pi / 6), np.sin(np.pi / 6)
+    turned = hf.geometry.side_orientation([np.array([[0, 0], [c, d], [c - d, d + c], [-d, c]])])
+    assert turned.near_axes == 0.0 and abs(turned.zigzag - 0.5) < 1e-12
 
 
 def test_side_orientation_isotropic_at_the_papers_jitter_and_axis_bound_below_it():
@@ -357,10 +365,7 @@ def test_side_orientation_isotropic_at_the_papers_jitter_and_axis_bound_below_it
     # orientation, nearly as an isotropic one; a smaller jitter gathers the sides along the
     # lattice axes (docs/CALIBRATION.md, Fig. 9), so it cannot serve as a smoother isotropic rock.
     for seed in (1, 2, 3):
-        paper = _share_of_side_length_near_axes(hf.geometry.tessellate(30, 30, 4.8, seed).cells)
-        half = _share_of_side_length_near_axes(hf.geometry.tessellate(30, 30, 4.8, seed, jitter=0.5).cells)
+        paper = hf.geometry.side_orientation(hf.geometry.tessellate(30, 30, 4.8, seed).cells).near_axes
+        half = hf.geometry.side_orientation(hf.geometry.tessellate(30, 30, 4.8, seed, jitter=0.5).cells).near_axes
         assert abs(paper - 0.5) < 0.06, paper
         assert half > 0.75, half
-    # A square lattice (the limit of no jitter) has every side on an axis.
-    squares = [np.array([[0, 0], [1, 0], [1, 1], [0, 1]], float) + [i, j] for i in range(3) for j in range(3)]
-    assert _share_of_side_length_near_axes(squares) == 1.0

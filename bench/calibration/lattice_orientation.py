@@ -27,15 +27,8 @@ print("jitter | side length within 22.5 deg of x or y (isotropic 0.5) | mean |si
 for jitter in args.jitter:
     near_axis, zigzag = [], []
     for seed in range(1, args.seeds + 1):
-        cells = geometry.tessellate(args.n, args.n, 4.8, seed, jitter).cells
-        sides = [np.roll(c, -1, axis=0) - c for c in cells]
-        d = np.concatenate(sides)
-        length = np.hypot(d[:, 0], d[:, 1])
-        # Angle to the x axis folded into [0, 90] degrees.
-        angle = np.degrees(np.arctan(np.abs(d[:, 1]) / np.maximum(np.abs(d[:, 0]), 1e-300)))
-        near = (angle < 22.5) | (angle > 67.5)
-        near_axis.append(length[near].sum() / length.sum())
-        x_ish = angle < 45.0
-        zigzag.append((length[x_ish] * np.sin(np.radians(angle[x_ish]))).sum() / length[x_ish].sum())
+        sides = geometry.side_orientation(geometry.tessellate(args.n, args.n, 4.8, seed, jitter).cells)
+        near_axis.append(sides.near_axes)
+        zigzag.append(sides.zigzag)
     print(f"{jitter:6.2f} | {np.mean(near_axis):.3f} +- {np.std(near_axis, ddof=1):.3f} "
           f"| {np.mean(zigzag):.3f}")

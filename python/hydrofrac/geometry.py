@@ -7,7 +7,8 @@ from typing import Iterator, Optional
 
 import numpy as np
 
-__all__ = ["Tessellation", "Overlap", "tessellate", "overlap", "polygon_area"]
+__all__ = ["Tessellation", "Overlap", "SideOrientation", "tessellate", "overlap", "polygon_area",
+           "side_orientation"]
 
 
 def _core():
@@ -46,6 +47,33 @@ class Overlap:
     normal: np.ndarray
     centroid: np.ndarray
     chord: Optional[np.ndarray]
+
+
+@dataclass(frozen=True)
+class SideOrientation:
+    """How the sides of a set of polygons are oriented (length-weighted), the directions a crack
+    along them can take. ``near_axes``: share of the side length within 22.5 degrees of the x or
+    y axis (0.5 for an isotropic set, 1 for squares). ``zigzag``: mean ``|sin theta|`` of the
+    sides within 45 degrees of x, theta their angle to x (how much a crack along x zigzags;
+    0.373 for an isotropic set, 0 for squares)."""
+
+    near_axes: float
+    zigzag: float
+
+
+def side_orientation(cells: list[np.ndarray]) -> SideOrientation:
+    """The orientation of the sides of ``cells`` ((k, 2) vertex arrays; a side shared by two
+    cells counts twice, which leaves both shares unchanged). For an isotropic set
+    ``near_axes`` = 0.5 and ``zigzag`` = (1 - cos 45 deg) / (pi / 4) = 0.373."""
+    d = np.concatenate([np.roll(np.asarray(c, dtype=float), -1, axis=0) - c for c in cells])
+    length = np.hypot(d[:, 0], d[:, 1])
+    angle = np.arctan2(np.abs(d[:, 1]), np.abs(d[:, 0]))  # folded into [0, pi / 2]
+    near = (angle < np.pi / 8) | (angle > 3 * np.pi / 8)
+    x_ish = angle < np.pi / 4
+    return SideOrientation(
+        near_axes=float(length[near].sum() / length.sum()),
+        zigzag=float((length[x_ish] * np.sin(angle[x_ish])).sum() / length[x_ish].sum()),
+    )
 
 
 def polygon_area(xy: np.ndarray) -> float:
