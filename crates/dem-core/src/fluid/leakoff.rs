@@ -8,7 +8,8 @@
 //!   centred on the node) is crossed by a loop segment — so thin cracks are felt;
 //! - the problem is linear in `p - p_res`, so only the unit problem (u = 1 on fluid nodes, 0 on the
 //!   outer boundary) is solved; it is re-factorized only when the set of fluid nodes changes;
-//! - 5-point Laplacian, sparse Cholesky from faer (simplicial), residual checked after each solve;
+//! - 5-point Laplacian, sparse Cholesky from faer (simplicial below 50,000 unknowns, supernodal
+//!   from there), residual checked after each solve;
 //! - conductance G = sum over grid links fluid->free of (1 - u_free); dV_lost/dt = h (k/mu) (p - p_res) G;
 //! - a sealed wall ([`LeakoffSolver::seal`], the well's wall with `well_wall = "sealed"`) is a set
 //!   of nodes no flux enters: a sealed node, fluid or not, is neither a Dirichlet node nor an
@@ -23,8 +24,9 @@
 //!   every free node has its four neighbours (relevant only when the circle leaves the domain);
 //! - the matrix is the negative 5-point Laplacian on the free nodes (4 on the diagonal, less one
 //!   per sealed neighbour, -1 per free neighbour), right-hand side = number of open (not sealed)
-//!   fluid neighbours; ordering AMD, factorization
-//!   forced simplicial (`SupernodalThreshold::FORCE_SIMPLICIAL`), `Par::Seq`;
+//!   fluid neighbours; ordering AMD, factorization forced simplicial below
+//!   `linear::SUPERNODAL_FROM` unknowns and supernodal from there (a steady solve whose supernodal
+//!   factor misses the residual is redone simplicial), `Par::Seq`;
 //! - the relative residual `||A x - b||_inf / ||b||_inf` is computed from the stencil (not from
 //!   faer's matrix) after each solve and must be <= [`RESIDUAL_TOL`], else `DemError::Solver`;
 //!   on any error the previous solution is kept unchanged.
@@ -145,13 +147,16 @@ impl LeakoffSolver {
         if mask == self.fluid {
             return Ok(false);
         }
-        let sol = solve_unit(
-            &self.grid,
-            &self.outer,
-            &mask,
-            &self.sealed,
-            SupernodalThreshold::FORCE_SIMPLICIAL,
-        )?;
+        let unknowns = mask.iter().zip(&self.outer).zip(&self.sealed).filter(|((&f, &o), &z)| !f && !o && !z).count();
+        let threshold = linear::factorization_for(unknowns);
+        let sol = match solve_unit(&self.grid, &self.outer, &mask, &self.sealed, threshold) {
+            // The supernodal path is checked like the simplicial one; should it ever miss the
+            // residual, the simplicial factor (the reference of every test) decides.
+            Err(DemError::Solver(_)) if threshold != SupernodalThreshold::FORCE_SIMPLICIAL => {
+                solve_unit(&self.grid, &self.outer, &mask, &self.sealed, SupernodalThreshold::FORCE_SIMPLICIAL)?
+            }
+            other => other?,
+        };
         if sol.factorized {
             self.factorizations += 1;
         }
@@ -235,7 +240,8 @@ impl LeakoffSolver {
         }
         if !matches!(&self.diffusion, Some((_, _, s)) if *s == shift) {
             let nodes = FreeNodes::new(&self.grid, &self.outer, &self.fluid, &self.sealed);
-            let factor = Factor::new(nodes.len(), &nodes.matrix(self.grid.nx, shift), SupernodalThreshold::FORCE_SIMPLICIAL)?;
+            let factor =
+                Factor::new(nodes.len(), &nodes.matrix(self.grid.nx, shift), linear::factorization_for(nodes.len()))?;
             self.factorizations += 1;
             self.diffusion = Some((nodes, factor, shift));
         }

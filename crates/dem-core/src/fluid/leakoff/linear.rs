@@ -15,6 +15,21 @@ use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::{SparseColMat, Triplet};
 use faer::{Conj, MatMut, Par, Side};
 
+/// From this many unknowns on, the factorization is supernodal: 3.2x faster than simplicial at
+/// 481 x 481 (229k unknowns: 0.50 against 1.60 s) and 2.2x at 301 x 301 (90k), no faster at
+/// 121 x 121 (14.6k), where the bundled injection scenarios' grids are (docs/MODEL.md,
+/// Appendix B): below it their results stay bitwise those of the simplicial factor.
+pub(super) const SUPERNODAL_FROM: usize = 50_000;
+
+/// The factorization for a problem of `unknowns` (see [`SUPERNODAL_FROM`]).
+pub(super) fn factorization_for(unknowns: usize) -> SupernodalThreshold {
+    if unknowns >= SUPERNODAL_FROM {
+        SupernodalThreshold::FORCE_SUPERNODAL
+    } else {
+        SupernodalThreshold::FORCE_SIMPLICIAL
+    }
+}
+
 /// No free-node index (a fluid, outer or sealed node).
 pub(super) const NONE: usize = usize::MAX;
 

@@ -261,6 +261,30 @@ fn leakoff_inside_matches_contains_point() {
     assert!(n_inside > 500);
 }
 
+#[test]
+fn large_grids_factor_supernodal_and_agree_with_the_simplicial_factor() {
+    // 0.5 m on the 120 m domain: 241 x 241 nodes, ~57k unknowns, above linear::SUPERNODAL_FROM.
+    let g = make_grid(DOMAIN, 0.5).unwrap();
+    let outer = outer_mask(&g, OuterBoundary::Rectangle).unwrap();
+    let lp = hole_with_crack(C, 3.0, 30.0, 1e-3, 64);
+    let mut fluid = rasterize_fluid(&g, std::slice::from_ref(&lp)).unwrap();
+    for (m, &o) in fluid.iter_mut().zip(&outer) {
+        *m &= !o;
+    }
+    let sealed = vec![false; fluid.len()];
+    let unknowns = (0..fluid.len()).filter(|&p| !fluid[p] && !outer[p]).count();
+    assert!(unknowns >= linear::SUPERNODAL_FROM, "{unknowns}");
+    assert_eq!(linear::factorization_for(unknowns), SupernodalThreshold::FORCE_SUPERNODAL);
+    assert_eq!(linear::factorization_for(121 * 121), SupernodalThreshold::FORCE_SIMPLICIAL);
+    let simplicial = solve_unit(&g, &outer, &fluid, &sealed, SupernodalThreshold::FORCE_SIMPLICIAL).unwrap();
+    let mut solver = LeakoffSolver::new(DOMAIN, 0.5, OuterBoundary::Rectangle).unwrap();
+    solver.update(std::slice::from_ref(&lp)).unwrap();
+    let worst = solver.unit_field().iter().zip(&simplicial.field).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    assert!(worst < 1e-12, "fields differ by {worst:e}");
+    let (g_simplicial, _) = fluxes(&g, &outer, &fluid, &sealed, &simplicial.field, 1.0);
+    assert!((solver.conductance() - g_simplicial).abs() < 1e-12 * g_simplicial);
+}
+
 /// Timings (release): `cargo test -p dem-core --release leakoff_timings -- --ignored --nocapture`
 #[test]
 #[ignore]
