@@ -179,6 +179,25 @@ def test_profile_table_lists_every_stage_in_step_order():
     assert float(table[-1].split()[1]) == pytest.approx(sum(seconds), abs=5e-4 * (len(seconds) + 1))
 
 
+def test_leakoff_factorizations_are_counted_and_a_new_fluid_cell_costs_one():
+    from hydrofrac.cli import profile_table
+
+    cfg = hf.scenario("fig11-cal").replace(nx=10, ny=10, loading="dynamic", t_end=0.05)
+    sim = hf.Simulation(cfg)
+    core = sim._sim
+    core.step(20)
+    first = core.leakoff_factorizations  # 0: the sealed well has no open fluid node yet
+    core.step(20)
+    assert core.leakoff_factorizations == first  # nothing broke: the factor is kept
+    x0, y0, x1, y1 = core.domain
+    assert core.cut(0.5 * (x0 + x1), 0.5 * (y0 + y1), 0.5 * (x0 + x1) + 10.0, 0.5 * (y0 + y1) + 0.3) > 0
+    core.step(1)
+    assert core.leakoff_factorizations == first + 1
+    assert profile_table(sim).splitlines()[-1] == f"  leak-off factorizations: {first + 1}"
+    no_leakoff = hf.Simulation(hf.scenario("quick").replace(t_end=0.01))._sim
+    assert no_leakoff.leakoff_factorizations == 0
+
+
 def test_force_stages_report_their_energies_by_name():
     """The force stages (beams, overlaps, border elements, fluid pressure) each keep their own
     energy; the read-outs are their sums."""

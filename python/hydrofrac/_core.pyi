@@ -132,6 +132,9 @@ class Simulation:
     @property
     def leakoff_conductance(self) -> float: ...
     @property
+    def leakoff_factorizations(self) -> int:
+        """Numeric factorizations of the leak-off problem in this process (0 without leak-off)."""
+    @property
     def settle_time(self) -> float: ...
     @property
     def domain(self) -> tuple[float, float, float, float]: ...

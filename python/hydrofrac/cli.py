@@ -226,6 +226,11 @@ def profile_table(sim: Any) -> str:
         share = seconds / total if total > 0 else 0.0
         lines.append(f"  {name:<18} {seconds:9.3f} {share:7.1%} {1e6 * seconds / (steps * polygons):16.4f}")
     lines.append(f"  {'total':<18} {total:9.3f} {1:7.0%} {1e6 * total / (steps * polygons):16.4f}")
+    factorizations = getattr(core, "leakoff_factorizations", 0)
+    if factorizations:
+        # Each change of the fluid's grid nodes refactorizes the leak-off problem (inside the
+        # leak-off stage): what that stage's time is made of on a large grid.
+        lines.append(f"  leak-off factorizations: {factorizations}")
     return "\n".join(lines)
 
 

@@ -356,6 +356,10 @@ impl PySimulation {
         self.sim.state.conductance
     }
     #[getter]
+    fn leakoff_factorizations(&self) -> usize {
+        self.sim.leakoff_factorizations()
+    }
+    #[getter]
     fn injected_volume(&self) -> f64 {
         self.sim.injected_volume()
     }

@@ -622,6 +622,12 @@ impl Simulation {
         Ok(())
     }
 
+    /// Numeric factorizations of the leak-off problem so far (each change of the fluid's grid
+    /// nodes costs one; 0 without leak-off). Not checkpointed: it counts this process's.
+    pub fn leakoff_factorizations(&self) -> usize {
+        self.leakoff.as_ref().map_or(0, |solver| solver.factorizations())
+    }
+
     /// Volume injected so far, q t (injection model only).
     pub fn injected_volume(&self) -> f64 {
         match self.model.params.fluid_model {
