@@ -147,16 +147,7 @@ impl LeakoffSolver {
         if mask == self.fluid {
             return Ok(false);
         }
-        let unknowns = mask.iter().zip(&self.outer).zip(&self.sealed).filter(|((&f, &o), &z)| !f && !o && !z).count();
-        let threshold = linear::factorization_for(unknowns);
-        let sol = match solve_unit(&self.grid, &self.outer, &mask, &self.sealed, threshold) {
-            // The supernodal path is checked like the simplicial one; should it ever miss the
-            // residual, the simplicial factor (the reference of every test) decides.
-            Err(DemError::Solver(_)) if threshold != SupernodalThreshold::FORCE_SIMPLICIAL => {
-                solve_unit(&self.grid, &self.outer, &mask, &self.sealed, SupernodalThreshold::FORCE_SIMPLICIAL)?
-            }
-            other => other?,
-        };
+        let sol = solve_unit(&self.grid, &self.outer, &mask, &self.sealed, None)?;
         if sol.factorized {
             self.factorizations += 1;
         }
@@ -539,13 +530,14 @@ struct Solved {
     times: [f64; 3],
 }
 
-/// Solves the unit problem for a given fluid mask (fluid nodes are never outer nodes).
+/// Solves the unit problem for a given fluid mask (fluid nodes are never outer nodes), with the
+/// factorization `threshold` or, for `None`, the one for its size (`linear::factorization_for`).
 fn solve_unit(
     grid: &Grid,
     outer: &[bool],
     fluid: &[bool],
     sealed: &[bool],
-    threshold: SupernodalThreshold,
+    threshold: Option<SupernodalThreshold>,
 ) -> Result<Solved> {
     let mut field: Vec<f64> = fluid.iter().map(|&f| if f { 1.0 } else { 0.0 }).collect();
     let nodes = FreeNodes::new(grid, outer, fluid, sealed);
@@ -555,21 +547,43 @@ fn solve_unit(
     if m == 0 || bnorm == 0.0 {
         return Ok(Solved { field, residual: 0.0, factorized: false, simplicial: true, l_nnz: 0, times: [0.0; 3] });
     }
-    let factor = Factor::new(m, &nodes.matrix(grid.nx, 0.0), threshold)?;
-    let t2 = std::time::Instant::now();
+    let chosen = threshold.unwrap_or_else(|| linear::factorization_for(m));
+    let (factor, x, residual, solve_time) = match factor_and_solve(&nodes, grid.nx, bnorm, chosen) {
+        // The supernodal path is checked like the simplicial one; should it ever miss the
+        // residual, the simplicial factor (the reference of every test) decides.
+        Err(DemError::Solver(_)) if threshold.is_none() && chosen != SupernodalThreshold::FORCE_SIMPLICIAL => {
+            factor_and_solve(&nodes, grid.nx, bnorm, SupernodalThreshold::FORCE_SIMPLICIAL)?
+        }
+        other => other?,
+    };
+    for (k, &p) in nodes.free.iter().enumerate() {
+        field[p] = x[k];
+    }
+    let times = [factor.times[0], factor.times[1], solve_time];
+    Ok(Solved { field, residual, factorized: true, simplicial: factor.simplicial(), l_nnz: factor.l_nnz(), times })
+}
+
+/// Factorizes the unit problem on `nodes` and solves it: the factor, the solution on the free
+/// nodes, its relative residual (checked against [`RESIDUAL_TOL`]) and the solve's seconds.
+fn factor_and_solve(
+    nodes: &FreeNodes,
+    nx: usize,
+    bnorm: f64,
+    threshold: SupernodalThreshold,
+) -> Result<(Factor, Vec<f64>, f64, f64)> {
+    let (m, b) = (nodes.len(), &nodes.fluid_neighbours);
+    let factor = Factor::new(m, &nodes.matrix(nx, 0.0), threshold)?;
+    let start = std::time::Instant::now();
     let mut x = b.clone();
     factor.solve_in_place(&mut x)?;
-    let times = [factor.times[0], factor.times[1], t2.elapsed().as_secs_f64()];
-    let residual = nodes.residual(grid.nx, 0.0, &x, b) / bnorm;
+    let solve_time = start.elapsed().as_secs_f64();
+    let residual = nodes.residual(nx, 0.0, &x, b) / bnorm;
     if residual.is_nan() || residual > RESIDUAL_TOL {
         return Err(DemError::Solver(format!(
             "relative residual {residual:e} of the unit solve ({m} unknowns) exceeds {RESIDUAL_TOL:e}"
         )));
     }
-    for (k, &p) in nodes.free.iter().enumerate() {
-        field[p] = x[k];
-    }
-    Ok(Solved { field, residual, factorized: true, simplicial: factor.simplicial(), l_nnz: factor.l_nnz(), times })
+    Ok((factor, x, residual, solve_time))
 }
 
 /// The grid neighbours of node `p` (4, fewer on the domain edge), in a fixed order.

@@ -276,7 +276,7 @@ fn large_grids_factor_supernodal_and_agree_with_the_simplicial_factor() {
     assert!(unknowns >= linear::SUPERNODAL_FROM, "{unknowns}");
     assert_eq!(linear::factorization_for(unknowns), SupernodalThreshold::FORCE_SUPERNODAL);
     assert_eq!(linear::factorization_for(121 * 121), SupernodalThreshold::FORCE_SIMPLICIAL);
-    let simplicial = solve_unit(&g, &outer, &fluid, &sealed, SupernodalThreshold::FORCE_SIMPLICIAL).unwrap();
+    let simplicial = solve_unit(&g, &outer, &fluid, &sealed, Some(SupernodalThreshold::FORCE_SIMPLICIAL)).unwrap();
     let mut solver = LeakoffSolver::new(DOMAIN, 0.5, OuterBoundary::Rectangle).unwrap();
     solver.update(std::slice::from_ref(&lp)).unwrap();
     let worst = solver.unit_field().iter().zip(&simplicial.field).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
@@ -322,7 +322,7 @@ fn leakoff_timings() {
             let mut tt = [0.0; 3];
             for _ in 0..5 {
                 let t = Instant::now();
-                let r = solve_unit(&g, &outer, &fluid, &vec![false; fluid.len()], thr).unwrap();
+                let r = solve_unit(&g, &outer, &fluid, &vec![false; fluid.len()], Some(thr)).unwrap();
                 best = best.min(t.elapsed().as_secs_f64());
                 info = (r.residual, r.simplicial, r.l_nnz);
                 tt = r.times;
