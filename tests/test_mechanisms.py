@@ -120,6 +120,68 @@ def test_settled_bonds_survive_a_checkpoint():
     assert np.array_equal(back.positions, sim._sim.positions)
 
 
+def _settle(n: int, **over) -> tuple[np.ndarray, np.ndarray, hf.Simulation]:
+    """The bond-free packing of fig8c-cal's rock settled under its border elements, no fluid:
+    (centre offsets of the polygons as built, their displacements, the simulation)."""
+    cfg = hf.scenario("fig8c-cal").replace(nx=n, ny=n, fluid_model="none", t_end=0.01, **over)
+    sim = hf.Simulation(cfg)
+    built = np.asarray(sim.positions)[:, :2].copy()
+    while sim.phase == "settling":
+        sim.step(100)
+    return built - 0.5 * n * cfg.cell, np.asarray(sim.positions)[:, :2] - built, sim
+
+
+def _strain(offset: np.ndarray, displacement: np.ndarray, half_width: float) -> np.ndarray:
+    """(exx, eyy): least-squares displacement gradient of the polygons within half_width of the centre."""
+    near = np.abs(offset).max(axis=1) < half_width
+    design = np.column_stack([offset[near], np.ones(near.sum())])
+    gx = np.linalg.lstsq(design, displacement[near, 0], rcond=None)[0]
+    gy = np.linalg.lstsq(design, displacement[near, 1], rcond=None)[0]
+    return np.array([gx[0], gy[1]])
+
+
+def test_settle_remap_compresses_the_rock_as_a_whole():
+    """At the end of the 0.5 s stress ramp (isotropic 69 MPa, 16x16 of 4.8 m): without the remap
+    the compression has only diffused part of the way in against the damping (docs/MODEL.md §6);
+    with it the centre is compressed as the whole rock is."""
+    side = 16 * 4.8
+    plain = _settle(16, sigma_x=69e6, sigma_y=69e6, settle_max_time=0.0)
+    remap = _settle(16, sigma_x=69e6, sigma_y=69e6, settle_max_time=0.0, settle_remap=True)
+    centre, inner = _strain(*remap[:2], 0.15 * side), _strain(*remap[:2], 0.4 * side)
+    assert np.all(centre < 0) and np.allclose(centre, inner, rtol=0.1), (centre, inner)
+    lagging = _strain(*plain[:2], 0.15 * side)
+    assert np.all(np.abs(lagging) < 0.6 * np.abs(centre)), (lagging, centre)
+
+
+def test_the_bond_free_packing_settles_under_equal_stresses_only():
+    """Frictionless polygons without bonds hold an isotropic stress (settled by the rule, every
+    element balanced to 1e-3 of its load) but not sigma_x = 3 sigma_y: they keep flowing, and
+    settling ends only at settle_max_time with the elements out of balance by percents
+    (docs/CALIBRATION.md, "Figs. 8-9: the rock at t = 0")."""
+    def load(sim, sigma):
+        return np.asarray(sim.core.border_state())[:, 2] / (sigma * 10 * 4.8 * 0.3)
+    *_, equal = _settle(10, sigma_x=69e6, sigma_y=69e6, settle_max_time=4.0, settle_remap=True)
+    assert equal.core.settle_time < 2.0  # by the rule, before settle_max_time
+    offset, moved_2, _ = _settle(10, settle_max_time=2.0, settle_remap=True)
+    _, moved_4, unequal = _settle(10, settle_max_time=4.0, settle_remap=True)
+    assert unequal.core.settle_time == pytest.approx(4.5)
+    assert np.max(np.abs(load(unequal, np.array([103.5e6, 103.5e6, 34.5e6, 34.5e6])))) > 5e-3
+    # Still flowing: compressed along x and stretched along y by more at 4 s than at 2 s.
+    e2, e4 = _strain(offset, moved_2, 20.0), _strain(offset, moved_4, 20.0)
+    assert e4[0] < e2[0] < 0 and e4[1] > e2[1], (e2, e4)
+
+
+def test_cemented_under_the_mean_stress_the_calibrated_rock_cannot_carry_the_deviator():
+    """bond_rest_state = "mean_stress": settled and cemented under (sigma_x + sigma_y) / 2, then
+    the deviator (+-34.5 MPa at 3:1) ramps up on the bonded rock. The calibrated strength
+    (E t = 34.5 MPa) does not hold it: most beams break while settling. Without a deviator
+    (sigma_x = sigma_y) none does (docs/CALIBRATION.md, "Figs. 8-9: the rock at t = 0")."""
+    *_, deviator = _settle(10, bond_rest_state="mean_stress", settle_remap=True)
+    *_, equal = _settle(10, bond_rest_state="mean_stress", settle_remap=True, sigma_x=69e6, sigma_y=69e6)
+    assert equal.n_broken == 0
+    assert deviator.n_broken > 0.5 * deviator.core.n_beams, (deviator.n_broken, deviator.core.n_beams)
+
+
 # ------------------------------------------------------------------ quasi-static fluid clock
 def _ramp(loading: str, **over) -> hf.Simulation:
     """An unbreakable stress-free rock under an injection ramp: nothing happens but the load.

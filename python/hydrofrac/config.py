@@ -98,7 +98,7 @@ class Config(BaseModel):
     threshold_exponent: float = _core("threshold_exponent")
     threshold_weibull_modulus: float = _core("threshold_weibull_modulus")
     threshold_seed: Optional[int] = _core("threshold_seed", default=None)
-    bond_rest_state: Literal["tessellation", "settled"] = _core("bond_rest_state")
+    bond_rest_state: Literal["tessellation", "settled", "mean_stress"] = _core("bond_rest_state")
     # --- tectonic stress
     sigma_x: float = _core("sigma_x")
     sigma_y: float = _core("sigma_y")
@@ -108,6 +108,7 @@ class Config(BaseModel):
     stress_ramp_time: float = _core("stress_ramp_time")
     settle_tolerance: float = _core("settle_tolerance")
     settle_max_time: float = _core("settle_max_time")
+    settle_remap: bool = _core("settle_remap")
     # --- fluid
     fluid_model: Literal["none", "constant", "column", "injection"] = _core("fluid_model")
     p0: float = _core("p0")
@@ -209,7 +210,7 @@ TABLES: dict[str, tuple[str, ...]] = {
              "threshold_shear", "threshold_angle", "threshold_distribution", "threshold_exponent",
              "threshold_weibull_modulus", "threshold_seed", "bond_rest_state"),
     "stress": ("sigma_x", "sigma_y", "border_width", "boundary", "far_field_shear_modulus",
-               "stress_ramp_time", "settle_tolerance", "settle_max_time"),
+               "stress_ramp_time", "settle_tolerance", "settle_max_time", "settle_remap"),
     "fluid": ("fluid_model", "p0", "injection_rate", "column_section", "fluid_density", "gravity",
               "hole"),
     "leakoff": ("leakoff", "permeability", "viscosity", "reservoir_pressure", "leakoff_spacing",

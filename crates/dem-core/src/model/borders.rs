@@ -114,6 +114,11 @@ impl Borders {
         (0..4).any(|s| self.active[s] && !self.fixed[s] && self.stress[s] > 0.0)
     }
 
+    /// The inner faces' coordinates: left and right x, bottom and top y.
+    pub fn faces(&self) -> [f64; 4] {
+        [0, 1, 2, 3].map(|s| self.face_coordinate(s))
+    }
+
     /// Unit normal pointing into the domain.
     pub fn inward_normal(side: usize) -> Vec2 {
         match side {

@@ -72,6 +72,11 @@ pub enum BondRestState {
     /// Cemented in the settled, confined packing: beams act from t = 0 and carry only what the
     /// fluid adds; the tectonic load is locked in the contacts.
     Settled,
+    /// Cemented in the packing settled under the mean stress `(sigma_x + sigma_y) / 2` on every
+    /// stressed side (a packing without bonds holds an isotropic stress, not a deviatoric one);
+    /// then the deviator ramps up on the bonded rock, which settles again before t = 0. The
+    /// beams carry the deviator and what the fluid adds (docs/MODEL.md §2a).
+    MeanStress,
 }
 
 impl BondRestState {
@@ -79,13 +84,18 @@ impl BondRestState {
         match name {
             "tessellation" => Ok(BondRestState::Tessellation),
             "settled" => Ok(BondRestState::Settled),
-            other => Err(DemError::param("bond_rest_state", format!("must be tessellation or settled; got {other:?}"))),
+            "mean_stress" => Ok(BondRestState::MeanStress),
+            other => Err(DemError::param(
+                "bond_rest_state",
+                format!("must be tessellation, settled or mean_stress; got {other:?}"),
+            )),
         }
     }
     pub fn name(self) -> &'static str {
         match self {
             BondRestState::Tessellation => "tessellation",
             BondRestState::Settled => "settled",
+            BondRestState::MeanStress => "mean_stress",
         }
     }
 }
@@ -253,6 +263,10 @@ pub struct Params {
     pub settle_tolerance: f64,
     /// Settling ends at the latest after this long (s).
     pub settle_max_time: f64,
+    /// While settling, the polygons' centres follow the border elements' motion affinely along
+    /// each axis (LAMMPS `fix deform ... remap x`): the rock compresses as a whole with its sides,
+    /// not by diffusion from them against the damping (whose time grows as the window squared).
+    pub settle_remap: bool,
     // fluid
     pub fluid_model: FluidModel,
     /// Initial (column) or constant pressure (Pa).
@@ -348,6 +362,7 @@ impl Default for Params {
             stress_ramp_time: 0.5,
             settle_tolerance: 1e-6,
             settle_max_time: 5.0,
+            settle_remap: false,
             fluid_model: FluidModel::None,
             p0: 47e6,
             injection_rate: 0.0069,

@@ -72,10 +72,11 @@ pub const PARAM_SPEC: &[ParamSpec] = &[
     spec!(threshold_exponent, "-", real(-1.0, false, f64::INFINITY, false), "Exponent r of the power-law threshold distribution"),
     spec!(threshold_weibull_modulus, "-", POSITIVE, "Modulus m of the Weibull threshold distribution"),
     spec!(threshold_seed, "-", SEED, optional, "Seed of the per-beam threshold factors; none = the rock's seed"),
-    spec!(bond_rest_state, "-", Domain::Choice(&["tessellation", "settled"]),
+    spec!(bond_rest_state, "-", Domain::Choice(&["tessellation", "settled", "mean_stress"]),
         "When the beams become stress-free: tessellation (as built, the paper: beams carry the tectonic load \
-         too) or settled (cemented in the packing settled under the tectonic stress, which then stays in the \
-         contacts; beams carry only what the fluid adds)"),
+         too), settled (cemented in the packing settled under the tectonic stress, which then stays in the \
+         contacts; beams carry only what the fluid adds) or mean_stress (cemented in the packing settled \
+         under the mean of sigma_x and sigma_y; the deviator is then applied to the bonded rock)"),
     // tectonic stress
     spec!(sigma_x, "Pa", NON_NEGATIVE, "Stress on the border elements normal to x, compressive positive"),
     spec!(sigma_y, "Pa", NON_NEGATIVE, "Stress on the border elements normal to y, compressive positive"),
@@ -89,6 +90,9 @@ pub const PARAM_SPEC: &[ParamSpec] = &[
     spec!(stress_ramp_time, "s", NON_NEGATIVE, "Time over which the border stress ramps up from zero"),
     spec!(settle_tolerance, "-", POSITIVE, "Settling ends when kinetic < this x elastic energy"),
     spec!(settle_max_time, "s", NON_NEGATIVE, "Settling ends at the latest after this long"),
+    spec!(settle_remap, "-", Domain::Flag,
+        "While settling, move the polygons' centres with the border elements, affinely along each axis, so that \
+         the whole rock compresses with its sides instead of from them (docs/MODEL.md §6)"),
     // fluid
     spec!(fluid_model, "-", Domain::Choice(&["none", "constant", "column", "injection"]),
         "Pressure law: none, constant (p0), column Eq. (9), injection Eq. (14)"),

@@ -62,6 +62,7 @@ impl Simulation {
             s.write_main(w);
             s.write_clock(w);
             s.write_pore_pressure(w);
+            s.write_cement(w);
         });
         w.section(NEIGHBORS_SECTION, 1, |w| w.f64(self.neighbors.skin));
         let sum = checksum(&w.0);
@@ -138,6 +139,9 @@ fn restore_sections(file: &mut Reader) -> Result<Simulation> {
         sim.state.read_clock(r, dt)?;
         if version >= 2 {
             sim.state.read_pore_pressure(r, grid_nodes)?;
+        }
+        if version >= 3 {
+            sim.state.read_cement(r)?;
         }
         Ok(())
     })?;

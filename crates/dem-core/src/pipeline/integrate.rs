@@ -116,6 +116,22 @@ pub fn drift_borders(borders: &mut Borders, dt: f64) {
     }
 }
 
+/// Moves every free polygon's centre with the border elements from the faces `before` to the
+/// faces `after` ([`Borders::faces`]), affinely along each axis (`settle_remap`): the polygon at
+/// a fraction f of the way from the left face to the right one stays at f. Velocities and
+/// angles are untouched, so the damping does not see this motion.
+pub fn remap_with_borders(bodies: &mut Bodies, before: [f64; 4], after: [f64; 4]) {
+    let scale_x = (after[1] - after[0]) / (before[1] - before[0]);
+    let scale_y = (after[3] - after[2]) / (before[3] - before[2]);
+    for i in 0..bodies.len() {
+        if bodies.active[i] && !bodies.fixed[i] {
+            let p = bodies.position[i];
+            bodies.position[i].x = after[0] + (p.x - before[0]) * scale_x;
+            bodies.position[i].y = after[2] + (p.y - before[2]) * scale_y;
+        }
+    }
+}
+
 /// The border elements' second half kick.
 pub fn kick_borders(borders: &mut Borders, dt: f64) {
     for s in 0..4 {

@@ -31,6 +31,9 @@ pub struct RunState {
     /// Time spent settling before t = 0 (s): `settle_steps * dt`.
     pub settle_time: f64,
     pub settle_steps: u64,
+    /// `bond_rest_state = "mean_stress"`: the settling step at which the bonds formed (the end
+    /// of the mean-stress stage), None before.
+    pub cement_steps: Option<u64>,
     /// The quasi-static loading's controller.
     pub clock: FluidClock,
     pub phase: Phase,
@@ -85,7 +88,8 @@ fn stop_reason_from(code: u64) -> Result<Option<StopReason>> {
 /// (version 2) the transient pore pressure (`write_pore_pressure`).
 impl RunState {
     pub(crate) const SECTION: &'static [u8; 8] = b"runstate";
-    pub(crate) const SECTION_VERSION: u64 = 2;
+    /// 3: the step the bonds formed at while settling (`write_cement`).
+    pub(crate) const SECTION_VERSION: u64 = 3;
 
     pub(crate) fn write_main(&self, w: &mut Writer) {
         w.u64(self.step);
@@ -189,6 +193,20 @@ impl RunState {
         self.pore_excess = (0..n).map(|_| r.f64()).collect::<Result<_>>()?;
         if self.pore_excess.iter().any(|x| !x.is_finite()) {
             return Err(corrupt("pore pressure is not finite"));
+        }
+        Ok(())
+    }
+
+    pub(crate) fn write_cement(&self, w: &mut Writer) {
+        w.u64(self.cement_steps.unwrap_or(u64::MAX));
+    }
+
+    /// Reads what [`RunState::write_cement`] wrote; it must not lie after the settling steps.
+    pub(crate) fn read_cement(&mut self, r: &mut Reader) -> Result<()> {
+        let steps = r.u64()?;
+        self.cement_steps = (steps != u64::MAX).then_some(steps);
+        if self.cement_steps.is_some_and(|s| s > self.settle_steps) {
+            return Err(corrupt("bonds formed after the end of settling"));
         }
         Ok(())
     }

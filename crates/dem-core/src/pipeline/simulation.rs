@@ -102,6 +102,7 @@ impl Simulation {
                 fluid_ticks: 0,
                 settle_time: 0.0,
                 settle_steps: 0,
+                cement_steps: None,
                 clock: FluidClock::default(),
                 phase: if settling { Phase::Settling } else { Phase::Running },
                 stop_reason: None,
@@ -193,11 +194,16 @@ impl Simulation {
             self.compute_forces();
         }
         let step = self.state.step;
+        let remap = self.state.phase == Phase::Settling && self.model.params.settle_remap;
         let bodies = &mut self.model.bodies;
         let borders = &mut self.model.borders;
         self.timers.time(Stage::Drift, || -> Result<()> {
             integrate::drift(bodies, damping, dt, step, MAX_MOVE_FRACTION)?;
+            let faces_before = borders.faces();
             integrate::drift_borders(borders, dt);
+            if remap {
+                integrate::remap_with_borders(bodies, faces_before, borders.faces());
+            }
             bodies.update_world_vertices();
             Ok(())
         })?;
@@ -230,7 +236,7 @@ impl Simulation {
     /// Forces of the current positions: the neighbour list, then the force stages.
     fn compute_forces(&mut self) {
         let stress_ramp = self.stress_ramp();
-        let bonds_formed = !(self.state.phase == Phase::Settling && self.model.params.bond_rest_state == BondRestState::Settled);
+        let bonds_formed = self.bonds_formed();
         let m = &mut self.model;
         let neighbors = &mut self.neighbors;
         self.timers.time(Stage::Neighbors, || {
@@ -276,14 +282,43 @@ impl Simulation {
         self.forces.named_energies()
     }
 
-    /// Fraction of the border load applied now.
-    fn stress_ramp(&self) -> f64 {
-        match self.state.phase {
-            Phase::Settling if self.model.params.stress_ramp_time > 0.0 => {
-                (self.state.settle_time / self.model.params.stress_ramp_time).min(1.0)
+    /// Whether the beams act: always, except while settling before they are cemented.
+    pub(crate) fn bonds_formed(&self) -> bool {
+        self.state.phase != Phase::Settling
+            || match self.model.params.bond_rest_state {
+                BondRestState::Tessellation => true,
+                BondRestState::Settled => false,
+                BondRestState::MeanStress => self.state.cement_steps.is_some(),
             }
-            _ => 1.0,
+    }
+
+    /// Time into the current settling stage (s): the whole settling, or for `mean_stress`
+    /// since the bonds formed once they have.
+    fn settle_stage_time(&self) -> f64 {
+        match self.state.cement_steps {
+            Some(steps) => (self.state.settle_steps - steps) as f64 * self.model.params.dt,
+            None => self.state.settle_time,
         }
+    }
+
+    /// Fraction of each border element's load (sigma length h) applied now. While settling it
+    /// ramps over `stress_ramp_time`; for `mean_stress` first to the mean stress, then, after
+    /// the bonds form, from there to the element's own stress (docs/MODEL.md §2a).
+    pub(crate) fn stress_ramp(&self) -> [f64; 4] {
+        let p = &self.model.params;
+        if self.state.phase != Phase::Settling {
+            return [1.0; 4];
+        }
+        let ramp = if p.stress_ramp_time > 0.0 { (self.settle_stage_time() / p.stress_ramp_time).min(1.0) } else { 1.0 };
+        if p.bond_rest_state != BondRestState::MeanStress {
+            return [ramp; 4];
+        }
+        let mean = 0.5 * (p.sigma_x + p.sigma_y);
+        self.model.borders.stress.map(|sigma| match (sigma > 0.0, self.state.cement_steps.is_some()) {
+            (false, _) => ramp,
+            (true, false) => ramp * mean / sigma,
+            (true, true) => (mean + (sigma - mean) * ramp) / sigma,
+        })
     }
 
     /// Eq. (4) on every intact beam (physics::breaking); logs each break. Returns whether any broke.
@@ -380,7 +415,11 @@ impl Simulation {
                 self.state.settle_steps += 1;
                 self.state.settle_time = self.state.settle_steps as f64 * dt;
                 if self.settled() {
-                    self.start_fluid()?;
+                    if self.model.params.bond_rest_state == BondRestState::MeanStress && self.state.cement_steps.is_none() {
+                        self.cement_at_mean_stress();
+                    } else {
+                        self.start_fluid()?;
+                    }
                 }
                 Ok(0)
             }
@@ -438,7 +477,8 @@ impl Simulation {
 
     fn settled(&self) -> bool {
         let p = &self.model.params;
-        let t = self.state.settle_time;
+        let t = self.settle_stage_time();
+        let ramp = self.stress_ramp();
         if t < p.stress_ramp_time || self.state.step % SETTLE_CHECK_EVERY != 0 {
             return false;
         }
@@ -450,9 +490,18 @@ impl Simulation {
             !br.active[s]
                 || br.fixed[s]
                 || br.stress[s] == 0.0
-                || br.force[s].abs() <= SETTLE_FORCE_TOLERANCE * br.load(s, 1.0, p.thickness)
+                || br.force[s].abs() <= SETTLE_FORCE_TOLERANCE * br.load(s, ramp[s], p.thickness)
         });
         (balanced && kinetic <= p.settle_tolerance * elastic) || t >= p.stress_ramp_time + p.settle_max_time
+    }
+
+    /// `mean_stress`: the packing has settled under the mean stress; the bonds form in it, and
+    /// settling goes on while the deviator ramps up on the bonded rock.
+    fn cement_at_mean_stress(&mut self) {
+        let m = &mut self.model;
+        m.beams.set_rest_state_to_current(&m.bodies, &m.params);
+        self.state.cement_steps = Some(self.state.settle_steps);
+        self.state.forces_stale = true;
     }
 
     /// t = 0: removes the polygon nearest the hole point with its beams and wets its sides.

@@ -68,8 +68,8 @@ fn assemble(sections: &[([u8; 8], u64, Vec<u8>)]) -> Vec<u8> {
 #[test]
 fn the_checkpoint_is_one_section_per_owner_in_order() {
     let tags: Vec<[u8; 8]> = sections(&stressed(true).checkpoint()).into_iter().map(|(t, v, _)| {
-        // The border elements' section is at version 2 (the far field), the run state's at 2
-        // (the transient pore pressure); the others at 1.
+        // The border elements' section is at version 2 (the far field), the run state's at 3
+        // (the transient pore pressure, then the cement step); the others at 1.
         let current = match &t {
             t if t == Borders::SECTION => Borders::SECTION_VERSION,
             t if t == RunState::SECTION => RunState::SECTION_VERSION,
@@ -84,14 +84,45 @@ fn the_checkpoint_is_one_section_per_owner_in_order() {
 }
 
 #[test]
+fn mean_stress_cements_between_two_settling_stages_and_a_checkpoint_between_them_resumes_bitwise() {
+    let mut p = Params::default();
+    (p.sigma_x, p.sigma_y) = (30e6, 10e6);
+    (p.stress_ramp_time, p.settle_max_time) = (0.01, 0.01);
+    p.bond_rest_state = crate::model::BondRestState::MeanStress;
+    let mut sim = Simulation::from_lattice(p, 5, 5, 4.8, 1.0, 3).unwrap();
+    // Stage 1: no bonds, every stressed element ramps to the mean stress (20 MPa).
+    sim.step(50).unwrap();
+    assert!(!sim.bonds_formed() && sim.state.cement_steps.is_none());
+    let half = sim.stress_ramp();
+    assert!((half[0] * 30e6 - half[2] * 10e6).abs() < 1e-6 * 30e6, "{half:?}");
+    while sim.state.cement_steps.is_none() {
+        sim.step(10).unwrap();
+    }
+    // Stage 2: cemented (the beams stress-free at that step), the deviator ramps from the mean.
+    assert_eq!(sim.state.phase, Phase::Settling);
+    assert!(sim.bonds_formed());
+    let ramp = sim.stress_ramp();
+    assert!(ramp[0] * 30e6 >= 20e6 * (1.0 - 1e-12) && ramp[2] * 10e6 <= 20e6 * (1.0 + 1e-12), "{ramp:?}");
+    let mut back = Simulation::restore(&sim.checkpoint()).expect("restore between the stages");
+    assert_eq!(back.state.cement_steps, sim.state.cement_steps);
+    while sim.state.phase == Phase::Settling {
+        sim.step(50).unwrap();
+    }
+    assert_eq!(sim.stress_ramp(), [1.0; 4]);
+    back.step(sim.state.step - back.state.step).unwrap();
+    same_state(&sim, &back);
+}
+
+#[test]
 fn a_version_1_run_state_without_pore_pressure_still_restores() {
     let sim = stressed(true);
     let mut parts = sections(&sim.checkpoint());
     let run = parts.iter_mut().find(|(t, _, _)| t == RunState::SECTION).unwrap();
-    // Version 2 appended the pending pore ticks and the (here empty) pore field: two u64.
-    let (pending, len) = (&run.2[run.2.len() - 16..run.2.len() - 8], &run.2[run.2.len() - 8..]);
-    assert_eq!((pending, len), (&[0u8; 8][..], &[0u8; 8][..]));
-    run.2.truncate(run.2.len() - 16);
+    // Version 3 appended the cement step (none: u64::MAX), version 2 before it the pending pore
+    // ticks and the (here empty) pore field: three u64.
+    let tail = &run.2[run.2.len() - 24..];
+    assert_eq!((&tail[..8], &tail[8..16], &tail[16..]), (&[0u8; 8][..], &[0u8; 8][..], &[0xffu8; 8][..]));
+    run.2.truncate(run.2.len() - 24);
     run.1 = 1;
     let back = Simulation::restore(&assemble(&parts)).expect("version 1 restores");
     assert_eq!(back.checkpoint(), sim.checkpoint());

@@ -65,7 +65,7 @@ impl ForceStage for BorderElements {
             if borders.active[s] {
                 let (far_field, far_field_energy) = borders.far_field_force(s);
                 energy += far_field_energy;
-                borders.force[s] = borders.load(s, world.stress_ramp, params.thickness) + reaction + far_field;
+                borders.force[s] = borders.load(s, world.stress_ramp[s], params.thickness) + reaction + far_field;
             }
         }
         energy

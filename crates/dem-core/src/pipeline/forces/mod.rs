@@ -66,8 +66,9 @@ pub struct ForceWorld<'a> {
     pub region: &'a FluidRegion,
     /// Fluid pressure in the fracture (Pa).
     pub pressure: f64,
-    /// Fraction of the tectonic load applied now (ramps from 0 to 1 while settling).
-    pub stress_ramp: f64,
+    /// Fraction of each border element's load (sigma length h) applied now, by side (ramps up
+    /// while settling).
+    pub stress_ramp: [f64; 4],
     /// False while settling when the bonds form in the settled packing (docs/MODEL.md §2a).
     pub bonds_formed: bool,
 }
