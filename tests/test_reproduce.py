@@ -126,3 +126,35 @@ def test_quick_scale_lands_the_clock_on_its_shrunk_records():
     assert quick.t_end == 2.0 and quick.record_every == pytest.approx(0.02)
     assert quick.quasi_static_sync_every == quick.record_every
     assert cfg.quasi_static_sync_every == cfg.record_every == 5.0
+
+
+def test_fig6_common_box_sizes_lower_d_of_curves_whose_sides_are_long():
+    """The Fig. 6 cell's second series. One curve (a Koch curve of 64 segments, as a closed
+    out-and-back walk) scaled so that its segment is the polygon side of an N x N array of a
+    96 m rock: each array's own window scales with the segment, so d is the same at every N;
+    the finest array's box sizes, used for every N, reach below the coarse arrays' segments,
+    where a curve is a line, so their d comes out lower."""
+    import numpy as np
+    from types import SimpleNamespace
+
+    from hydrofrac.reproduce_metrics import METRICS, common_box_sizes
+    from test_analysis import koch_curve
+
+    def run(n: int):
+        curve = 27 * 0.55 * (96.0 / n) * koch_curve(3)  # segment 0.55 x the cell
+        loop = np.vstack([curve, curve[-2:0:-1] + [0.0, -1e-3]])  # out and back, 1 mm apart
+        return SimpleNamespace(history=None, info={"n_broken": 10}, events=[],
+                               config=SimpleNamespace(nx=n, cell=96.0 / n),
+                               snapshots=[SimpleNamespace(boundary=loop)])
+
+    runs = {(n, 1): run(n) for n in (10, 20, 30)}
+    text = METRICS["fractal_ensemble"](runs)
+    own_text, common_text = text.split("over the finest array's box sizes")
+    own = [float(x) for x in re.findall(r"N = \d+: ([\d.]+)", own_text)]
+    common = [float(x) for x in re.findall(r"N = \d+: ([\d.]+)", common_text)]
+    sizes = common_box_sizes(runs)
+    assert f"s = {sizes[0]:.3g}-{sizes[-1]:.3g} m" in common_text
+    assert sizes[0] < 0.55 * 96 / 10, sizes  # below the coarsest segment
+    assert len(own) == len(common) == 3 and max(own) - min(own) < 0.01, own
+    assert "no clear trend" in own_text
+    assert common[2] == own[2] and common[0] < common[2] - 0.02, (own, common)

@@ -25,6 +25,10 @@ OUT = Path(sys.argv[1]) if len(sys.argv) > 1 else Path(__file__).resolve().paren
 # N -> (mean, standard error, runs with a fracture).
 FIG6 = {10: (1.217, 0.030, 5), 20: (1.244, 0.024, 5), 30: (1.255, 0.008, 5), 40: (1.244, 0.0043, 5),
         50: (1.244, 0.0055, 6)}
+# The same fractures over the finest (50x50) array's box sizes, 1.01-16.6 m, for every N
+# (`python bench/calibration/fig6_windows.py OUT`, seeds 1-5; 40x40 seed 2 has no fracture).
+FIG6_COMMON = {10: (1.131, 0.014, 5), 20: (1.199, 0.012, 5), 30: (1.238, 0.005, 5), 40: (1.242, 0.005, 4),
+               50: (1.249, 0.006, 5)}
 PAPER_FIG6 = (1.052, 1.259)
 
 # Figs. 8-9 at 55x55 (`wet_sides_stress.py NAME SEED 55`): x/y extent of the fluid fracture per seed.
@@ -59,9 +63,13 @@ def stderr(values):
 def fig6(ax):
     n = np.array(sorted(FIG6))
     mean, err, runs = (np.array([FIG6[k][i] for k in n]) for i in range(3))
-    ax.errorbar(n, mean, yerr=err, fmt="o-", capsize=3, label="fig4-cal, mean $\\pm$ standard error")
+    ax.errorbar(n, mean, yerr=err, fmt="o-", capsize=3, label="each array's own box sizes (mean $\\pm$ s.e.)")
     for x, y, r in zip(n, mean, runs):
         ax.annotate(f"n={r}", (x, y), textcoords="offset points", xytext=(5, -12), fontsize=8, color="0.35")
+    common = np.array(sorted(FIG6_COMMON))
+    mean, err = (np.array([FIG6_COMMON[k][i] for k in common]) for i in range(2))
+    ax.errorbar(common + 0.6, mean, yerr=err, fmt="s--", mfc="none", capsize=3,
+                label="the 50x50 array's box sizes for every N (1.0-16.6 m)")
     ax.axhspan(*PAPER_FIG6, color="C1", alpha=0.15, label="the paper's range (1.052-1.259)")
     ax.set_xlabel("polygons per side N (the same 96 m rock)")
     ax.set_ylabel("box-counting dimension d")

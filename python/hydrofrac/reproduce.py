@@ -21,7 +21,7 @@ from pathlib import Path
 from typing import Any, Callable, Optional, Sequence, Union
 
 from .config import Config, ConfigError, tomllib
-from .reproduce_metrics import METRICS, _one_line, fracture_dimension
+from .reproduce_metrics import METRICS, _one_line, ensemble_dimensions
 
 __all__ = ["Row", "Scale", "Report", "load_rows", "select_rows", "scale_for", "reproduce",
            "render_table", "update_doc", "METRICS", "BEGIN", "END"]
@@ -408,11 +408,12 @@ def _plot_ensembles(runner: Runner, out: Path, log: Callable[[str], None]) -> No
         for (base, runs), marker in zip(runner.ensembles.items(), "os"):
             if not isinstance(runs, dict):
                 continue
-            fits = [(n, fracture_dimension(res)) for (n, _), res in runs.items()
-                    if not isinstance(res, RunFailed)]
-            points = [(n, fit.dimension) for n, fit in fits if not isinstance(fit, str)]
-            if points:
-                ax.plot(*zip(*points), marker, label=base, alpha=0.8)
+            own, common, _sizes, _failed = ensemble_dimensions(runs)
+            # Filled: each array's own window; open: the finest array's box sizes for every array.
+            for by_size, face, label in ((own, None, base), (common, "none", f"{base}, the finest array's box sizes")):
+                points = [(n, d) for n, dims in by_size.items() for d in dims]
+                if points:
+                    ax.plot(*zip(*points), marker, mfc=face, label=label, alpha=0.8)
         ax.axhspan(1.052, 1.259, color="0.85", label="paper: 1.052-1.259")
         ax.axhline(1.44, color="k", ls=":", label="squares, Ref. [11]: 1.44, 1.39")
         ax.axhline(1.39, color="k", ls=":")

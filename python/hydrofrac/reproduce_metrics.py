@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from typing import Any, Callable
 
-__all__ = ["METRICS", "fracture_dimension"]
+__all__ = ["METRICS", "common_box_sizes", "ensemble_dimensions", "fracture_dimension"]
 
 
 def _one_line(text: Any) -> str:
@@ -50,8 +50,17 @@ def metric_shape(results: list) -> str:
             f"beams; stopped at {_t_last(res):.4g} s ({res.stop_reason or 'end of run'})")
 
 
-def fracture_dimension(res: Any) -> Any:
-    """The box-counting Fit of the final fluid boundary, or the reason there is none (str)."""
+# Fig. 6 is also measured with one set of box sizes for every array: the scaling window of the
+# finest array (its own default window, from about one polygon side to a quarter of the
+# fracture's extent), so that every N is measured over the same lengths in metres. With each
+# array's own window, which starts at its own side length, d is flat in N; over the common
+# window the coarse arrays' straight sides fill its lower part and d rises with N
+# (docs/CALIBRATION.md, "Fig. 6: the box sizes").
+
+
+def fracture_dimension(res: Any, sizes: Any = None) -> Any:
+    """The box-counting Fit of the final fluid boundary, or the reason there is none (str).
+    ``sizes``: the box sizes (m), default the analysis' own window."""
     import numpy as np
 
     from .analysis import box_counting_dimension
@@ -60,9 +69,29 @@ def fracture_dimension(res: Any) -> Any:
         return "no fracture (no beam broke)"
     boundary = np.asarray(res.snapshots[-1].boundary).reshape(-1, 2)
     try:
-        return box_counting_dimension(boundary, closed=True)
+        return box_counting_dimension(boundary, sizes=sizes, closed=True)
     except ValueError as err:
         return f"no fit: {_one_line(err)}"
+
+
+def common_box_sizes(runs: dict, n_sizes: int = 12) -> Any:
+    """The box sizes (m) of the finest array's scaling window, for every array of ``runs``
+    ({(N, seed): Result}): from the median over its seeds of its own window's smallest size to
+    the median of its largest; None when no run of it has a fracture to fit."""
+    import numpy as np
+
+    fits: dict[int, list] = {}
+    for (n, _seed), res in runs.items():
+        if hasattr(res, "history"):
+            fit = fracture_dimension(res)
+            if not isinstance(fit, str):
+                fits.setdefault(n, []).append(fit)
+    if not fits:
+        return None
+    finest = fits[max(fits)]
+    low = float(np.median([f.sizes.min() for f in finest]))
+    high = float(np.median([f.sizes.max() for f in finest]))
+    return np.geomspace(low, high, n_sizes)
 
 
 def metric_fractal_dimension(results: list) -> str:
@@ -73,19 +102,11 @@ def metric_fractal_dimension(results: list) -> str:
             f"s = {fit.sizes.min():.3g}-{fit.sizes.max():.3g} m")
 
 
-def metric_fractal_ensemble(runs: dict) -> str:
+def _dimension_series(by_size: dict) -> tuple[str, list[float]]:
+    """"N = 10: mean ± std (k runs); ..." and the means, for {N: [d, ...]}, with the range and
+    whether d rises with N (every step up, and the whole rise above the seed-to-seed spread)."""
     import numpy as np
 
-    by_size: dict[int, list[float]] = {}
-    failed = 0
-    for (n, _seed), res in sorted(runs.items()):
-        if not hasattr(res, "history"):  # a failed run
-            failed += 1
-            continue
-        fit = fracture_dimension(res)
-        by_size.setdefault(n, [])
-        if not isinstance(fit, str):
-            by_size[n].append(fit.dimension)
     parts, means, spreads = [], [], []
     for n, dims in by_size.items():
         if dims:
@@ -95,14 +116,49 @@ def metric_fractal_ensemble(runs: dict) -> str:
             parts.append(f"N = {n}: {means[-1]:.3f}{spread} ({len(dims)} runs)")
         else:
             parts.append(f"N = {n}: no fracture")
-    tail = f"; {failed} run(s) failed" if failed else ""
     if not means:
-        return f"no fracture in any of {len(runs) - failed} runs" + tail
+        return "", means
     trend = ""
-    if len(means) > 1:  # a rise counts only if it is larger than the seed-to-seed spread
+    if len(means) > 1:
         rising = all(np.diff(means) > 0) and means[-1] - means[0] > max(spreads)
         trend = "; rising with N" if rising else "; no clear trend with N"
-    return "; ".join(parts) + f" (range {min(means):.3f}-{max(means):.3f}{trend})" + tail
+    return "; ".join(parts) + f" (range {min(means):.3f}-{max(means):.3f}{trend})", means
+
+
+def ensemble_dimensions(runs: dict) -> tuple[dict, dict, Any, int]:
+    """d of every fractured run of a Fig. 6 ensemble ({(N, seed): Result or failed marker}):
+    ({N: [d over each run's own window]}, {N: [d over :func:`common_box_sizes`]}, those box
+    sizes, the number of failed runs). Every N that ran is a key, with an empty list when
+    none of its runs fractured."""
+    own: dict[int, list[float]] = {}
+    common: dict[int, list[float]] = {}
+    failed = 0
+    sizes = common_box_sizes(runs)
+    for (n, _seed), res in sorted(runs.items()):
+        if not hasattr(res, "history"):  # a failed run
+            failed += 1
+            continue
+        own.setdefault(n, [])
+        common.setdefault(n, [])
+        fit = fracture_dimension(res)
+        if isinstance(fit, str):  # no fracture: no d over any window
+            continue
+        own[n].append(fit.dimension)
+        fit = fracture_dimension(res, sizes=sizes)
+        if not isinstance(fit, str):
+            common[n].append(fit.dimension)
+    return own, common, sizes, failed
+
+
+def metric_fractal_ensemble(runs: dict) -> str:
+    own, common, sizes, failed = ensemble_dimensions(runs)
+    tail = f"; {failed} run(s) failed" if failed else ""
+    text, means = _dimension_series(own)
+    if not means:
+        return f"no fracture in any of {len(runs) - failed} runs" + tail
+    common_text, _ = _dimension_series(common)
+    return (text + f"; over the finest array's box sizes for every N (s = {sizes[0]:.3g}-{sizes[-1]:.3g} m): "
+            + common_text + tail)
 
 
 def metric_equilibrium(results: list) -> str:
