@@ -7,7 +7,7 @@ d (mean +- standard error over the seeds) per N for each window: "own" is each a
 window (`hf.analysis.box_counting_dimension`'s default: from about one polygon side to a quarter
 of the fracture's extent, what the sweep reports); the others are one set of box sizes (12,
 log-spaced) for every N: "finest array's" is the own window of the largest N (the medians of its
-seeds' smallest and largest sizes; `hydrofrac.reproduce_metrics.common_box_sizes`, the second
+seeds' smallest and largest sizes; `hydrofrac.reproduce_metrics.finest_window_sizes`, the second
 series of `hydrofrac reproduce`'s Fig. 6), "Fig. 5's" the 20 x 20 array's own window.
 
 usage: python bench/calibration/fig6_windows.py OUT [--sizes 10 20 30 40 50] [--seeds 1 2 3 4 5]
@@ -21,6 +21,7 @@ import numpy as np
 
 import hydrofrac as hf
 from hydrofrac import analysis
+from hydrofrac.reproduce_metrics import finest_window_sizes
 
 # The sweep's axis (python/hydrofrac/sweeps/fig6.toml): cell and dt per array size.
 CELL = {10: 9.6, 20: 4.8, 30: 3.2, 40: 2.4, 50: 1.92}
@@ -64,8 +65,8 @@ def main() -> None:
             curves.setdefault(n, []).append((b, own))
             segments = np.hypot(*np.diff(np.vstack([b, b[:1]]), axis=0).T)
             sides.setdefault(n, []).append(float(np.median(segments[segments > 0])))
-    finest = curves[max(curves)]
-    low, high = (float(np.median([f(fit.sizes) for _, fit in finest])) for f in (np.min, np.max))
+    finest = finest_window_sizes({n: [fit for _, fit in runs] for n, runs in curves.items()})
+    low, high = finest[0], finest[-1]
     windows = {"own": None, f"finest array's ({low:.2f}-{high:.1f} m)": (low, high), **FIXED_WINDOWS}
     dims: dict = {}
     for n, runs in curves.items():

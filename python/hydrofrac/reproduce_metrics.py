@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from typing import Any, Callable
 
-__all__ = ["METRICS", "common_box_sizes", "ensemble_dimensions", "fracture_dimension"]
+__all__ = ["METRICS", "common_box_sizes", "ensemble_dimensions", "finest_window_sizes", "fracture_dimension"]
 
 
 def _one_line(text: Any) -> str:
@@ -50,14 +50,6 @@ def metric_shape(results: list) -> str:
             f"beams; stopped at {_t_last(res):.4g} s ({res.stop_reason or 'end of run'})")
 
 
-# Fig. 6 is also measured with one set of box sizes for every array: the scaling window of the
-# finest array (its own default window, from about one polygon side to a quarter of the
-# fracture's extent), so that every N is measured over the same lengths in metres. With each
-# array's own window, which starts at its own side length, d is flat in N; over the common
-# window the coarse arrays' straight sides fill its lower part and d rises with N
-# (docs/CALIBRATION.md, "Fig. 6: the box sizes").
-
-
 def fracture_dimension(res: Any, sizes: Any = None) -> Any:
     """The box-counting Fit of the final fluid boundary, or the reason there is none (str).
     ``sizes``: the box sizes (m), default the analysis' own window."""
@@ -74,24 +66,44 @@ def fracture_dimension(res: Any, sizes: Any = None) -> Any:
         return f"no fit: {_one_line(err)}"
 
 
-def common_box_sizes(runs: dict, n_sizes: int = 12) -> Any:
-    """The box sizes (m) of the finest array's scaling window, for every array of ``runs``
-    ({(N, seed): Result}): from the median over its seeds of its own window's smallest size to
-    the median of its largest; None when no run of it has a fracture to fit."""
+def finest_window_sizes(fits: dict, n_sizes: int = 12) -> Any:
+    """Fig. 6 over one set of box sizes for every array: the finest array's scaling window,
+    from the median over its seeds of its own window's smallest size to the median of its
+    largest, for {N: [Fit over each run's own window]}; None without any fit. Every N is then
+    counted over the same lengths in metres: each array's own window starts at its own side
+    and gives a flat d, while over the common one the coarse arrays' straight sides fill its
+    lower part and d rises with N (docs/CALIBRATION.md, "Fig. 6: the box sizes")."""
     import numpy as np
 
-    fits: dict[int, list] = {}
-    for (n, _seed), res in runs.items():
-        if hasattr(res, "history"):
-            fit = fracture_dimension(res)
-            if not isinstance(fit, str):
-                fits.setdefault(n, []).append(fit)
-    if not fits:
+    fitted = {n: f for n, f in fits.items() if f}
+    if not fitted:
         return None
-    finest = fits[max(fits)]
+    finest = fitted[max(fitted)]
     low = float(np.median([f.sizes.min() for f in finest]))
     high = float(np.median([f.sizes.max() for f in finest]))
     return np.geomspace(low, high, n_sizes)
+
+
+def _own_fits(runs: dict) -> tuple[dict, int]:
+    """({N: [(Result, Fit over its own window)]} of the fractured runs, every N that ran a key;
+    the number of failed runs)."""
+    fits: dict[int, list] = {}
+    failed = 0
+    for (n, _seed), res in sorted(runs.items()):
+        if not hasattr(res, "history"):  # a failed run
+            failed += 1
+            continue
+        fit = fracture_dimension(res)
+        pairs = fits.setdefault(n, [])
+        if not isinstance(fit, str):  # no fracture: no d over any window
+            pairs.append((res, fit))
+    return fits, failed
+
+
+def common_box_sizes(runs: dict, n_sizes: int = 12) -> Any:
+    """:func:`finest_window_sizes` of the runs of a Fig. 6 ensemble ({(N, seed): Result})."""
+    fits, _ = _own_fits(runs)
+    return finest_window_sizes({n: [f for _, f in pairs] for n, pairs in fits.items()}, n_sizes)
 
 
 def metric_fractal_dimension(results: list) -> str:
@@ -130,23 +142,13 @@ def ensemble_dimensions(runs: dict) -> tuple[dict, dict, Any, int]:
     ({N: [d over each run's own window]}, {N: [d over :func:`common_box_sizes`]}, those box
     sizes, the number of failed runs). Every N that ran is a key, with an empty list when
     none of its runs fractured."""
-    own: dict[int, list[float]] = {}
+    fits, failed = _own_fits(runs)
+    sizes = finest_window_sizes({n: [f for _, f in pairs] for n, pairs in fits.items()})
+    own = {n: [f.dimension for _, f in pairs] for n, pairs in fits.items()}
     common: dict[int, list[float]] = {}
-    failed = 0
-    sizes = common_box_sizes(runs)
-    for (n, _seed), res in sorted(runs.items()):
-        if not hasattr(res, "history"):  # a failed run
-            failed += 1
-            continue
-        own.setdefault(n, [])
-        common.setdefault(n, [])
-        fit = fracture_dimension(res)
-        if isinstance(fit, str):  # no fracture: no d over any window
-            continue
-        own[n].append(fit.dimension)
-        fit = fracture_dimension(res, sizes=sizes)
-        if not isinstance(fit, str):
-            common[n].append(fit.dimension)
+    for n, pairs in fits.items():
+        over_common = [fracture_dimension(res, sizes=sizes) for res, _ in pairs]
+        common[n] = [f.dimension for f in over_common if not isinstance(f, str)]
     return own, common, sizes, failed
 
 

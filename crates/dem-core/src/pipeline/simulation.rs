@@ -199,10 +199,10 @@ impl Simulation {
         let borders = &mut self.model.borders;
         self.timers.time(Stage::Drift, || -> Result<()> {
             integrate::drift(bodies, damping, dt, step, MAX_MOVE_FRACTION)?;
-            let faces_before = borders.faces();
+            let faces_before = remap.then(|| borders.faces());
             integrate::drift_borders(borders, dt);
-            if remap {
-                integrate::remap_with_borders(bodies, faces_before, borders.faces());
+            if let Some(before) = faces_before {
+                integrate::remap_with_borders(bodies, before, borders.faces());
             }
             bodies.update_world_vertices();
             Ok(())
@@ -478,10 +478,10 @@ impl Simulation {
     fn settled(&self) -> bool {
         let p = &self.model.params;
         let t = self.settle_stage_time();
-        let ramp = self.stress_ramp();
         if t < p.stress_ramp_time || self.state.step % SETTLE_CHECK_EVERY != 0 {
             return false;
         }
+        let ramp = self.stress_ramp();
         let kinetic = self.model.bodies.kinetic_energy();
         let elastic = self.state.beam_energy + self.state.contact_energy;
         let br = &self.model.borders;
@@ -495,27 +495,29 @@ impl Simulation {
         (balanced && kinetic <= p.settle_tolerance * elastic) || t >= p.stress_ramp_time + p.settle_max_time
     }
 
+    /// The bonds form in the current packing: every beam takes it as its rest state, stress-free
+    /// now, while the load already carried stays in the contacts (docs/MODEL.md §2a).
+    fn cement_bonds(&mut self) {
+        let m = &mut self.model;
+        m.beams.set_rest_state_to_current(&m.bodies, &m.params);
+        self.state.forces_stale = true;
+    }
+
     /// `mean_stress`: the packing has settled under the mean stress; the bonds form in it, and
     /// settling goes on while the deviator ramps up on the bonded rock.
     fn cement_at_mean_stress(&mut self) {
-        let m = &mut self.model;
-        m.beams.set_rest_state_to_current(&m.bodies, &m.params);
+        self.cement_bonds();
         self.state.cement_steps = Some(self.state.settle_steps);
-        self.state.forces_stale = true;
     }
 
     /// t = 0: removes the polygon nearest the hole point with its beams and wets its sides.
     fn start_fluid(&mut self) -> Result<()> {
-        let cemented_now = self.state.phase == Phase::Settling && self.model.params.bond_rest_state == BondRestState::Settled;
+        if self.state.phase == Phase::Settling && self.model.params.bond_rest_state == BondRestState::Settled {
+            self.cement_bonds();
+        }
         self.state.phase = Phase::Running;
         let m = &mut self.model;
         m.borders.engage_far_field();
-        if cemented_now {
-            // The bonds form in the settled packing: stress-free now, the tectonic load stays in
-            // the contacts (docs/MODEL.md §2a).
-            m.beams.set_rest_state_to_current(&m.bodies, &m.params);
-            self.state.forces_stale = true;
-        }
         if m.params.fluid_model == FluidModel::None {
             return Ok(());
         }
