@@ -171,6 +171,19 @@ def test_the_bond_free_packing_settles_under_equal_stresses_only():
     assert e4[0] < e2[0] < 0 and e4[1] > e2[1], (e2, e4)
 
 
+def test_with_contact_friction_the_bond_free_packing_holds_three_to_one():
+    """The same packing as above with Coulomb friction mu = 0.6 between the polygons
+    (docs/MODEL.md §13): under sigma_x = 3 sigma_y it settles by the rule soon after the 0.5 s
+    ramp, every element balanced to 1e-3 of its load, and is compressed along both axes instead
+    of flowing out along y."""
+    offset, moved, sim = _settle(10, settle_max_time=4.0, contact_friction=0.6)
+    assert sim.core.settle_time < 1.5
+    load = np.asarray(sim.core.border_state())[:, 2] / (np.array([103.5e6, 103.5e6, 34.5e6, 34.5e6]) * 10 * 4.8 * 0.3)
+    assert np.max(np.abs(load)) < 1e-3, load
+    exx, eyy = _strain(offset, moved, 20.0)
+    assert exx < eyy < 0, (exx, eyy)
+
+
 def test_cemented_under_the_mean_stress_the_calibrated_rock_cannot_carry_the_deviator():
     """bond_rest_state = "mean_stress": settled and cemented under (sigma_x + sigma_y) / 2, then
     the deviator (+-34.5 MPa at 3:1) ramps up on the bonded rock. The calibrated strength

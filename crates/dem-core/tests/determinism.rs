@@ -11,9 +11,13 @@ fn fracturing_params() -> Params {
 }
 
 fn run_with_threads(threads: usize, steps: u64) -> (Vec<u64>, usize) {
+    run_params_with_threads(fracturing_params(), threads, steps)
+}
+
+fn run_params_with_threads(params: Params, threads: usize, steps: u64) -> (Vec<u64>, usize) {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
     pool.install(|| {
-        let mut sim = Simulation::new(fracturing_params(), lattice(40, 40, 4.8, 11)).unwrap();
+        let mut sim = Simulation::new(params, lattice(40, 40, 4.8, 11)).unwrap();
         sim.step(steps).unwrap();
         (state_bits(&sim), sim.model.beams.n_broken())
     })
@@ -25,6 +29,16 @@ fn same_trajectory_with_one_and_two_threads() {
     let (two, broken_two) = run_with_threads(2, 1500);
     assert_eq!(broken_one, broken_two);
     assert!(one == two, "trajectories differ between 1 and 2 threads");
+}
+
+#[test]
+fn same_trajectory_with_one_and_two_threads_with_contact_friction() {
+    let params = Params { contact_friction: 0.6, p0: 120e6, ..fracturing_params() };
+    let (one, broken_one) = run_params_with_threads(params.clone(), 1, 1500);
+    let (two, broken_two) = run_params_with_threads(params, 2, 1500);
+    assert!(broken_one > 0, "the run breaks beams");
+    assert_eq!(broken_one, broken_two);
+    assert!(one == two, "frictional trajectories differ between 1 and 2 threads");
 }
 
 #[test]

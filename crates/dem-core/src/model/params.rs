@@ -233,6 +233,11 @@ pub struct Params {
     pub granular_modulus: f64,
     /// Magnitude law of the overlap repulsion.
     pub contact_law: ContactLaw,
+    /// Coulomb friction coefficient mu of the polygon contacts (docs/MODEL.md §13): 0 is
+    /// frictionless, the paper.
+    pub contact_friction: f64,
+    /// Tangential over normal stiffness of a face contact, `k_t = ratio Y h L_ref / L_c`.
+    pub contact_shear_ratio: f64,
     /// Viscous damping C of Eq. (6) (N s/m).
     pub damping: f64,
     /// Breaking thresholds of Eq. (4): tensile strain, shear strain, end rotation (rad).
@@ -346,6 +351,8 @@ impl Default for Params {
             shear_modulus: 13.8e9,
             granular_modulus: 69e9,
             contact_law: ContactLaw::EnergyConserving,
+            contact_friction: 0.0,
+            contact_shear_ratio: 0.5,
             damping: 1.622e5,
             threshold_tensile: 0.02,
             threshold_shear: 0.02,

@@ -61,6 +61,11 @@ pub const PARAM_SPEC: &[ParamSpec] = &[
     spec!(contact_law, "-", Domain::Choice(&["energy_conserving", "paper"]),
         "Overlap repulsion magnitude: energy_conserving (Y h A L_chord / (L_c L_ref), equal to Eq. (5) for face \
          contacts of neighbours) or paper (Y h A / L_c as written; not a potential force, see docs/MODEL.md)"),
+    spec!(contact_friction, "-", NON_NEGATIVE,
+        "Coulomb friction coefficient mu between polygons (tangential spring capped at mu times the normal \
+         force, Cundall-Strack; docs/MODEL.md §13); 0 = frictionless, the paper"),
+    spec!(contact_shear_ratio, "-", POSITIVE,
+        "Tangential over normal stiffness of a polygon contact, k_t = ratio Y h L_ref / L_c (used when contact_friction > 0)"),
     spec!(damping, "N s/m", NON_NEGATIVE, "Viscous damping C of Eq. (6)"),
     spec!(threshold_tensile, "-", THRESHOLD, "Breaking threshold t_t on the tensile strain, Eq. (4)"),
     spec!(threshold_shear, "-", THRESHOLD, "Breaking threshold t_s on the shear strain, Eq. (4)"),

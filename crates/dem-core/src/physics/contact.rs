@@ -22,6 +22,10 @@ pub struct ContactResponse {
     pub force_on_second: Vec2,
     /// Where it acts.
     pub point: Vec2,
+    /// Unit normal, from the first polygon towards the second (the force on the second is along it).
+    pub normal: Vec2,
+    /// Magnitude of the normal force (N).
+    pub magnitude: f64,
     pub area: f64,
     /// Potential energy: `k A^2 / (2 L_ref)` for the energy-conserving law (exact); for the
     /// paper's law the estimate `k A^2 / (2 L_chord)` (exact for parallel faces).
@@ -72,7 +76,14 @@ pub fn overlap_repulsion(
             0.5 * stiffness * ov.area * ov.area / reference_length,
         ),
     };
-    Some(ContactResponse { force_on_second: ov.normal * magnitude, point: ov.contact_point, area: ov.area, energy })
+    Some(ContactResponse {
+        force_on_second: ov.normal * magnitude,
+        point: ov.contact_point,
+        normal: ov.normal,
+        magnitude,
+        area: ov.area,
+        energy,
+    })
 }
 
 /// `L_c` of Eq. (5) for equal-area radii `r_i`, `r_j` (infinite radius for a border element).

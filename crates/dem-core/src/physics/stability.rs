@@ -5,7 +5,8 @@
 //! summed; a Gershgorin bound of the largest eigenfrequency of the mass-spring system is
 //! `omega_i^2 <= 2 K_i / m_i` (neighbours moving in antiphase), and the same for rotation with
 //! `K_rot = sum(bending_near + transverse l^2/4 + k_contact R^2)` over `J`. Verlet is stable for
-//! `omega dt < 2`, so `dt_crit = 2 / max omega`.
+//! `omega dt < 2`, so `dt_crit = 2 / max omega`. With contact friction each face contact also
+//! has its tangential spring, `contact_shear_ratio` times the normal one.
 
 use crate::geometry::voronoi::SideLabel;
 use crate::model::Model;
@@ -16,6 +17,7 @@ pub fn critical_time_step(model: &Model) -> f64 {
     let b = &model.bodies;
     let p = &model.params;
     let n = b.len();
+    let with_shear = if p.contact_friction > 0.0 { 1.0 + p.contact_shear_ratio } else { 1.0 };
     let mut k_trans = vec![0.0; n];
     let mut k_rot = vec![0.0; n];
     for beam in 0..model.beams.len() {
@@ -34,7 +36,7 @@ pub fn critical_time_step(model: &Model) -> f64 {
             SideLabel::Free => continue,
         };
         let side = (b.world_vertices[model.topology.next(b, h)] - b.world_vertices[h]).norm();
-        let k = contact_stiffness(p.granular_modulus, p.thickness, b.equal_radius[c], other_radius) * side;
+        let k = contact_stiffness(p.granular_modulus, p.thickness, b.equal_radius[c], other_radius) * side * with_shear;
         k_trans[c] += k;
         k_rot[c] += k * b.bounding_radius[c] * b.bounding_radius[c];
     }

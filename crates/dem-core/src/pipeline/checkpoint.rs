@@ -15,6 +15,7 @@
 //! | `fluidreg` | `fluid::region::FluidRegion` | wet flags, hole, A(0), breakthrough |
 //! | `runstate` | `pipeline::run_state::RunState` | counters, phase, read-outs, events, clocks |
 //! | `neighbrs` | `pipeline::neighbors::NeighborList` | the skin |
+//! | `contacts` | `pipeline::contact_history::ContactHistory` | anchors of the frictional contacts (absent before friction existed: none) |
 //!
 //! and an FNV-1a checksum of everything before it, so a flipped or cut byte is refused as such.
 //! Every length, index, vertex id, side label and enum code is range-checked as well (unknown
@@ -22,6 +23,7 @@
 //! Formats 03 and 01 (the same fields in one flat run, without section headers; 01 without
 //! checksum, clocks or rest state) are still read.
 
+use super::contact_history::ContactHistory;
 use super::neighbors::NeighborList;
 use super::simulation::{RunState, Simulation};
 use crate::codec::{checksum, corrupt, Reader, Writer};
@@ -65,6 +67,7 @@ impl Simulation {
             s.write_cement(w);
         });
         w.section(NEIGHBORS_SECTION, 1, |w| w.f64(self.neighbors.skin));
+        w.section(ContactHistory::SECTION, ContactHistory::SECTION_VERSION, |w| self.contacts.write_checkpoint(w));
         let sum = checksum(&w.0);
         w.u64(sum);
         w.0
@@ -146,6 +149,12 @@ fn restore_sections(file: &mut Reader) -> Result<Simulation> {
         Ok(())
     })?;
     let skin = section(file, NEIGHBORS_SECTION, 1, |r| r.f64())?;
+    if !file.is_done() {
+        let n_bodies = sim.model.bodies.len();
+        sim.contacts = section(file, ContactHistory::SECTION, ContactHistory::SECTION_VERSION, |r| {
+            ContactHistory::read_checkpoint(r, n_bodies)
+        })?;
+    }
     finish_restore(sim, skin)
 }
 

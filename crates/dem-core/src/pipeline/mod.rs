@@ -2,6 +2,7 @@
 
 pub mod calibration;
 pub mod checkpoint;
+pub mod contact_history;
 pub mod forces;
 pub mod integrate;
 pub mod loading;

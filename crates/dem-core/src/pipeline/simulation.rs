@@ -21,6 +21,7 @@
 //! Breaking follows the kick so that a break acts from the next step's forces on, and the
 //! pressure law follows the leak-off so that Eq. (14) sees this step's V_lost.
 
+use super::contact_history::ContactHistory;
 use super::forces::{EnergyKind, ForceStage, ForceStages, ForceWorld};
 use super::integrate;
 use super::loading::FluidClock;
@@ -55,6 +56,8 @@ pub struct Simulation {
     pub state: RunState,
     pub region: FluidRegion,
     pub neighbors: NeighborList,
+    /// The anchors of the frictional contacts (docs/MODEL.md §13).
+    pub contacts: ContactHistory,
     pub timers: StageTimers,
     pub critical_dt: f64,
     forces: ForceStages,
@@ -123,6 +126,7 @@ impl Simulation {
             },
             region: FluidRegion::default(),
             neighbors: NeighborList::new(skin),
+            contacts: ContactHistory::default(),
             timers: StageTimers::default(),
             critical_dt,
             forces: ForceStages::standard(),
@@ -253,6 +257,7 @@ impl Simulation {
             params: &m.params,
             topology: &m.topology,
             neighbors: &self.neighbors,
+            contacts: &mut self.contacts,
             region: &self.region,
             pressure: self.state.pressure,
             stress_ramp,

@@ -79,8 +79,35 @@ fn the_checkpoint_is_one_section_per_owner_in_order() {
         t
     }).collect();
     let expected = [Params::SECTION, Tessellation::SECTION, Bodies::SECTION, Beams::SECTION, Borders::SECTION,
-        FluidRegion::SECTION, RunState::SECTION, NEIGHBORS_SECTION];
+        FluidRegion::SECTION, RunState::SECTION, NEIGHBORS_SECTION, ContactHistory::SECTION];
     assert_eq!(tags, expected.map(|t| *t));
+}
+
+#[test]
+fn a_checkpoint_written_before_contact_friction_restores_without_anchors() {
+    let sim = stressed(true);
+    let mut parts = sections(&sim.checkpoint());
+    assert_eq!(&parts.pop().unwrap().0, ContactHistory::SECTION);
+    let back = Simulation::restore(&assemble(&parts)).expect("no contacts section restores");
+    assert_eq!(back.contacts.engaged(), 0);
+    assert_eq!(back.checkpoint(), sim.checkpoint());
+}
+
+#[test]
+fn a_frictional_rock_resumes_bitwise_with_its_anchors() {
+    let mut p = Params::default();
+    (p.sigma_x, p.sigma_y) = (30e6, 10e6);
+    (p.stress_ramp_time, p.settle_max_time) = (0.01, 0.02);
+    p.bond_rest_state = crate::model::BondRestState::Settled;
+    p.contact_friction = 0.6;
+    let mut sim = Simulation::from_lattice(p, 5, 5, 4.8, 1.0, 3).unwrap();
+    sim.step(120).unwrap();
+    assert!(sim.contacts.engaged() > 10, "{} engaged contacts", sim.contacts.engaged());
+    let mut back = Simulation::restore(&sim.checkpoint()).expect("restore with anchors");
+    assert_eq!(back.contacts.engaged(), sim.contacts.engaged());
+    sim.step(300).unwrap();
+    back.step(300).unwrap();
+    same_state(&sim, &back);
 }
 
 #[test]

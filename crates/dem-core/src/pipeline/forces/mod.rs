@@ -24,6 +24,7 @@ pub use borders::BorderElements;
 pub use fluid_pressure::FluidPressure;
 pub use overlaps::OverlapContacts;
 
+use super::contact_history::ContactHistory;
 use super::neighbors::NeighborList;
 use crate::fluid::region::FluidRegion;
 use crate::geometry::Vec2;
@@ -63,6 +64,8 @@ pub struct ForceWorld<'a> {
     pub params: &'a Params,
     pub topology: &'a Topology,
     pub neighbors: &'a NeighborList,
+    /// The anchors of the frictional contacts (empty while `contact_friction` is 0).
+    pub contacts: &'a mut ContactHistory,
     pub region: &'a FluidRegion,
     /// Fluid pressure in the fracture (Pa).
     pub pressure: f64,

@@ -1,9 +1,13 @@
-//! Overlap repulsion between polygons, Eq. (5), of every candidate pair of the neighbour list.
+//! Overlap repulsion between polygons, Eq. (5), of every candidate pair of the neighbour list,
+//! and, when `contact_friction > 0`, the tangential friction of each contact
+//! (physics::friction; its anchors live in the simulation's `ContactHistory`).
 
 use rayon::prelude::*;
 
 use super::{EnergyKind, ForceStage, ForceWorld, ItemLoads, Load, MIN_PARALLEL_CHUNK};
-use crate::physics::contact::{contact_stiffness_of_curvature, overlap_repulsion};
+use crate::geometry::Vec2;
+use crate::physics::contact::{contact_stiffness_of_curvature, overlap_repulsion, ContactResponse};
+use crate::physics::friction::{tangential_force, Pose};
 
 /// The candidate pairs: one item per pair `(i, j)`, acting on both at the chord's midpoint.
 #[derive(Default)]
@@ -12,6 +16,16 @@ pub struct OverlapContacts {
     pair_energy: Vec<f64>,
     /// The neighbour-list build the items were declared from.
     generation: u64,
+}
+
+/// The load of a contact whose force on the second polygon is `on_second`, acting at its point.
+fn pair_load(contact: &ContactResponse, on_second: Vec2, first: Vec2, second: Vec2) -> Load {
+    let on_first = -on_second;
+    Load {
+        force_on_first: on_first,
+        torque_on_first: (contact.point - first).cross(on_first),
+        torque_on_second: (contact.point - second).cross(on_second),
+    }
 }
 
 impl ForceStage for OverlapContacts {
@@ -30,35 +44,57 @@ impl ForceStage for OverlapContacts {
             self.pair_energy.resize(loads.len(), 0.0);
             self.generation = neighbors.generation;
         }
-        loads
+        let repulsion = |i: usize, j: usize, reference_length: f64, inverse_radius_sum: f64| {
+            let k = contact_stiffness_of_curvature(params.granular_modulus, params.thickness, inverse_radius_sum);
+            let c = overlap_repulsion(
+                bodies.vertices(i),
+                bodies.position[i],
+                bodies.vertices(j),
+                bodies.position[j],
+                k,
+                reference_length,
+                params.contact_law,
+            );
+            (k, c)
+        };
+        let items = loads
             .load
             .par_iter_mut()
             .zip(self.pair_energy.par_iter_mut())
             .with_min_len(MIN_PARALLEL_CHUNK)
             .zip(neighbors.pairs.par_iter())
-            .zip(neighbors.pair_reference_length.par_iter().zip(neighbors.pair_inverse_radius_sum.par_iter()))
-            .for_each(|(((out, energy), &(i, j)), (&reference_length, &inverse_radius_sum))| {
-                let k = contact_stiffness_of_curvature(params.granular_modulus, params.thickness, inverse_radius_sum);
-                let (pi, pj) = (bodies.position[i], bodies.position[j]);
-                *out = overlap_repulsion(
-                    bodies.vertices(i),
-                    pi,
-                    bodies.vertices(j),
-                    pj,
-                    k,
-                    reference_length,
-                    params.contact_law,
-                )
-                .map(|c| {
+            .zip(neighbors.pair_reference_length.par_iter().zip(neighbors.pair_inverse_radius_sum.par_iter()));
+        let friction = params.contact_friction;
+        if friction > 0.0 {
+            let contacts = &mut *world.contacts;
+            contacts.align(neighbors);
+            let pose = |i: usize| Pose { position: bodies.position[i], angle: bodies.angle[i] };
+            items.zip(contacts.anchors.par_iter_mut()).for_each(
+                |((((out, energy), &(i, j)), (&reference_length, &inverse_radius_sum)), anchors)| {
+                    let (k, contact) = repulsion(i, j, reference_length, inverse_radius_sum);
+                    let Some(c) = contact else {
+                        *anchors = None;
+                        *out = None;
+                        return;
+                    };
+                    let shear_stiffness = params.contact_shear_ratio * k * reference_length;
+                    let (tangential, spring_energy) =
+                        tangential_force(anchors, &c, pose(i), pose(j), shear_stiffness, friction);
+                    *energy = c.energy + spring_energy;
+                    *out = Some(pair_load(&c, c.force_on_second + tangential, bodies.position[i], bodies.position[j]));
+                },
+            );
+        } else {
+            if !world.contacts.anchors.is_empty() {
+                world.contacts.clear();
+            }
+            items.for_each(|(((out, energy), &(i, j)), (&reference_length, &inverse_radius_sum))| {
+                *out = repulsion(i, j, reference_length, inverse_radius_sum).1.map(|c| {
                     *energy = c.energy;
-                    let on_first = -c.force_on_second;
-                    Load {
-                        force_on_first: on_first,
-                        torque_on_first: (c.point - pi).cross(on_first),
-                        torque_on_second: (c.point - pj).cross(c.force_on_second),
-                    }
+                    pair_load(&c, c.force_on_second, bodies.position[i], bodies.position[j])
                 });
             });
+        }
         loads.load.iter().zip(&self.pair_energy).filter(|(l, _)| l.is_some()).map(|(_, &e)| e).sum()
     }
 }
