@@ -5,9 +5,15 @@
 //!
 //! The law is written on positions, not velocities: the stretch is the tangential distance
 //! between the two anchors at the current poses. Evaluating it twice at the same poses gives
-//! the same force (a slip moves the anchors onto the cap, and the second evaluation finds the
-//! spring on the cap, not beyond it), so a force evaluation stays a function of the state —
-//! what makes a restored checkpoint continue bitwise.
+//! the same force bit for bit: a stuck contact does not change its anchors, and a slipped one's
+//! new anchors are a function of the poses, the contact point, the cap and the stretch's sign
+//! only, so a second slip at the same poses writes the same anchors again. A force evaluation
+//! thus stays a function of the state — what makes a restored checkpoint continue bitwise.
+//!
+//! Only the tangential part of the anchors' separation counts: while a contact sticks, a normal
+//! part (the overlap's growth) leaks into the stretch as the contact normal turns. For the face
+//! contacts of a packing both stay small (the overlap depth, the normal's turn); a contact that
+//! rolls far is re-anchored by its first slip.
 
 use crate::geometry::Vec2;
 use crate::physics::contact::ContactResponse;
@@ -35,8 +41,9 @@ pub struct Anchors {
     pub on_second: Vec2,
 }
 
-/// A spring stretched beyond the cap by less than this fraction does not slip: rounding in the
-/// anchors' round trip through the polygons' frames must not re-slip a contact left on the cap.
+/// A spring stretched beyond the cap by less than this fraction does not slip: the anchors'
+/// round trip through the polygons' frames rounds, and a contact left on the cap should stay
+/// there rather than slip again by a rounding error.
 const SLIP_TOLERANCE: f64 = 1e-9;
 
 /// The tangential force on the second polygon and the spring's energy (J) of one contact (its
@@ -134,5 +141,29 @@ mod tests {
             0.5,
         );
         assert!((g - f.rotated(turn)).norm() < 1e-12, "{g:?} vs {:?}", f.rotated(turn));
+    }
+
+    #[test]
+    fn a_second_evaluation_at_the_same_poses_gives_the_same_bits_even_for_tiny_caps() {
+        let mut rng = crate::geometry::rng::SplitMix64::new(17);
+        let mut value = |scale: f64| (rng.next_f64() - 0.5) * scale;
+        for case in 0..20_000 {
+            let far = Vec2::new(100.0 + value(10.0), -100.0 + value(10.0));
+            let first = Pose { position: far, angle: value(6.0) };
+            let second = Pose { position: far + Vec2::new(2.0, value(0.1)), angle: value(6.0) };
+            let normal = Vec2::new(1.0, value(0.2)).normalized();
+            let mut contact = pressed(far + Vec2::new(1.0, 0.0), normal);
+            contact.magnitude = 10f64.powf(-20.0 + 14.0 * (value(1.0) + 0.5));
+            let mut anchors = None;
+            tangential_force(&mut anchors, &contact, first, second, 1.0, 0.6);
+            let sheared = Pose { position: second.position + normal.perp() * value(1e-3), ..second };
+            let once = tangential_force(&mut anchors, &contact, first, sheared, 1.0, 0.6);
+            let twice = tangential_force(&mut anchors, &contact, first, sheared, 1.0, 0.6);
+            assert_eq!(
+                (once.0.x.to_bits(), once.0.y.to_bits()),
+                (twice.0.x.to_bits(), twice.0.y.to_bits()),
+                "case {case}"
+            );
+        }
     }
 }

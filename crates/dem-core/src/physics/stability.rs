@@ -30,13 +30,14 @@ pub fn critical_time_step(model: &Model) -> f64 {
     }
     for h in 0..model.topology.owner.len() {
         let c = model.topology.owner[h];
-        let other_radius = match model.topology.label[h] {
-            SideLabel::Cell(d) => b.equal_radius[d],
-            SideLabel::Border(_) => f64::INFINITY,
+        // Friction acts between polygons only: the border elements stay frictionless.
+        let (other_radius, shear) = match model.topology.label[h] {
+            SideLabel::Cell(d) => (b.equal_radius[d], with_shear),
+            SideLabel::Border(_) => (f64::INFINITY, 1.0),
             SideLabel::Free => continue,
         };
         let side = (b.world_vertices[model.topology.next(b, h)] - b.world_vertices[h]).norm();
-        let k = contact_stiffness(p.granular_modulus, p.thickness, b.equal_radius[c], other_radius) * side * with_shear;
+        let k = contact_stiffness(p.granular_modulus, p.thickness, b.equal_radius[c], other_radius) * side * shear;
         k_trans[c] += k;
         k_rot[c] += k * b.bounding_radius[c] * b.bounding_radius[c];
     }

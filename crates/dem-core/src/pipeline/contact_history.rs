@@ -13,7 +13,7 @@ pub struct ContactHistory {
     /// The pairs `anchors` belongs to (sorted, i < j).
     pairs: Vec<(usize, usize)>,
     /// One entry per pair of `pairs`.
-    pub anchors: Vec<Option<Anchors>>,
+    anchors: Vec<Option<Anchors>>,
     /// The neighbour-list build `pairs` is (0: not aligned with any).
     generation: u64,
 }
@@ -41,9 +41,16 @@ impl ContactHistory {
         self.generation = neighbors.generation;
     }
 
-    /// Forgets every contact (friction off).
+    /// The anchors along the neighbour list's pairs, as laid out by [`ContactHistory::align`].
+    pub fn anchors_mut(&mut self) -> &mut [Option<Anchors>] {
+        &mut self.anchors
+    }
+
+    /// Forgets every contact (friction off); nothing to do when there are none.
     pub fn clear(&mut self) {
-        *self = ContactHistory::default();
+        if !self.pairs.is_empty() {
+            *self = ContactHistory::default();
+        }
     }
 
     /// Number of engaged contacts.
@@ -101,7 +108,7 @@ mod tests {
         list.generation = 7;
         let mut history = ContactHistory::default();
         history.align(&list);
-        history.anchors = vec![anchored(1.0), None, anchored(3.0), anchored(4.0)];
+        history.anchors_mut().copy_from_slice(&[anchored(1.0), None, anchored(3.0), anchored(4.0)]);
         list.pairs = vec![(0, 1), (0, 3), (1, 3), (3, 4)];
         list.generation = 8;
         history.align(&list);

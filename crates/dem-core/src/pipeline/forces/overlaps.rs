@@ -68,8 +68,10 @@ impl ForceStage for OverlapContacts {
         if friction > 0.0 {
             let contacts = &mut *world.contacts;
             contacts.align(neighbors);
+            let anchors = contacts.anchors_mut();
+            debug_assert_eq!(anchors.len(), neighbors.pairs.len(), "align lays one anchor slot per pair");
             let pose = |i: usize| Pose { position: bodies.position[i], angle: bodies.angle[i] };
-            items.zip(contacts.anchors.par_iter_mut()).for_each(
+            items.zip(anchors.par_iter_mut()).for_each(
                 |((((out, energy), &(i, j)), (&reference_length, &inverse_radius_sum)), anchors)| {
                     let (k, contact) = repulsion(i, j, reference_length, inverse_radius_sum);
                     let Some(c) = contact else {
@@ -85,9 +87,7 @@ impl ForceStage for OverlapContacts {
                 },
             );
         } else {
-            if !world.contacts.anchors.is_empty() {
-                world.contacts.clear();
-            }
+            world.contacts.clear();
             items.for_each(|(((out, energy), &(i, j)), (&reference_length, &inverse_radius_sum))| {
                 *out = repulsion(i, j, reference_length, inverse_radius_sum).1.map(|c| {
                     *energy = c.energy;
