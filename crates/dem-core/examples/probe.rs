@@ -1,6 +1,7 @@
 //! Step-cost probe: `cargo run --release --example probe` (env: N = lattice side, default 25;
 //! STEPS = timed steps, default 2000, in CHUNKS = 10 chunks; SCENARIO = injection (default: injection with leak-off) or
-//! tectonic (the criterion bench's set-up: 69/34.5 MPa borders, column fluid)). Prints the
+//! tectonic (the criterion bench's set-up: 69/34.5 MPa borders, column fluid); FRICTION = the
+//! contact friction coefficient, default 0, then dt = 9e-5 s). Prints the
 //! time per step, the per-stage split, and a checksum of the final state (bitwise: the same
 //! checksum at any thread count, and before/after an optimisation that must not change results).
 use dem_core::model::FluidModel;
@@ -17,6 +18,10 @@ fn main() {
         ),
         _ => (Params { fluid_model: FluidModel::Injection, leakoff: true, ..Params::default() }, 100),
     };
+    let friction: f64 = std::env::var("FRICTION").map(|v| v.parse().unwrap()).unwrap_or(0.0);
+    // The tangential springs stiffen the contacts: Table I's rock then needs dt below 9.78e-5 s.
+    let dt = if friction > 0.0 { 9e-5 } else { params.dt };
+    let params = Params { contact_friction: friction, dt, ..params };
     let mut sim = Simulation::from_lattice(params, n, n, 4.8, 1.0, 1).unwrap();
     sim.step(warm).unwrap();
     // The timed steps in chunks; the minimum over chunks (total and per stage) is robust to
