@@ -13,7 +13,7 @@ import hydrofrac as hf
 CALIBRATED = ["fig4-cal", "fig7-cal", "fig8a-cal", "fig8b-cal", "fig8c-cal", "fig9-cal", "fig11-cal"]
 ROCK_KEYS = ["young_modulus", "shear_modulus", "granular_modulus", "damping", "threshold_tensile",
              "threshold_shear", "threshold_angle", "threshold_distribution", "bond_rest_state",
-             "density", "thickness", "cell", "contact_law", "loading"]
+             "density", "thickness", "cell", "contact_law", "contact_friction", "contact_shear_ratio", "loading"]
 
 
 def test_every_calibrated_scenario_uses_one_rock():
@@ -35,17 +35,23 @@ def test_every_calibrated_scenario_uses_one_rock():
         assert stiff["young_modulus"] * stiff[mode] == pytest.approx(first["young_modulus"] * first[mode]), mode
     assert stiff["damping"] / np.sqrt(stiff["young_modulus"]) == pytest.approx(
         first["damping"] / np.sqrt(first["young_modulus"]), rel=1e-3)
+    # Frictionless, as Table I: with mu = 0.6 the sealed well's breakdown moves from 827 s to
+    # 1264 s (seed 1), outside Fig. 11's 860 +- 150 s (docs/CALIBRATION.md "The chosen set").
+    assert stiff["contact_friction"] == 0.0
     same = [k for k in ROCK_KEYS if k not in ("young_modulus", "shear_modulus", "granular_modulus", "damping",
-                                              "threshold_tensile", "threshold_shear", "threshold_angle")]
+                                              "threshold_tensile", "threshold_shear", "threshold_angle",
+                                              "contact_friction")]
     assert {k: stiff[k] for k in same} == {k: first[k] for k in same}
     # The faithful scenarios keep Table I.
     for name in ["fig4", "fig7", "fig8a", "fig8b", "fig8c", "fig9", "fig11"]:
         cfg = hf.scenario(name)
         assert (cfg.young_modulus, cfg.damping, cfg.threshold_tensile) == (
             table_i.young_modulus, table_i.damping, table_i.threshold_tensile), name
-    # The calibrated rock keeps Table I's ratios E : G : Y.
+    # The calibrated rock keeps Table I's ratio E : G; its grains are softer than Table I's
+    # (Y = 0.75 E, not 2 E) and rub with Byerlee's friction (docs/CALIBRATION.md "The chosen set").
     assert first["shear_modulus"] / first["young_modulus"] == pytest.approx(13.8 / 34.5)
-    assert first["granular_modulus"] / first["young_modulus"] == pytest.approx(2.0)
+    assert first["granular_modulus"] / first["young_modulus"] == pytest.approx(0.75, rel=1e-3)
+    assert first["contact_friction"] == 0.6 and table_i.contact_friction == 0.0
 
 
 @functools.lru_cache(maxsize=None)
@@ -127,8 +133,8 @@ def test_injection_has_the_three_stages_of_fig_11():
 
 
 def test_column_law_fracture_grows_in_steps_from_47_mpa():
-    """fig7-cal at 12x12: breaking starts below 47 MPa and the pressure falls in separate drops
-    (breaks) with pauses between them, while the area grows."""
+    """fig7-cal at 12x12: breaking starts below 47 MPa and the pressure falls in drops at the
+    breaks, more slowly between them, while the area grows."""
     cfg = hf.scenario("fig7-cal").replace(nx=12, ny=12, seed=1)
     sim = hf.Simulation(cfg)
     res = sim.run(record_every=0.01, snapshot_every=None, checkpoint_every=None)
@@ -137,12 +143,11 @@ def test_column_law_fracture_grows_in_steps_from_47_mpa():
     assert p[0] == pytest.approx(47.0)
     assert sim.n_broken >= 15
     assert p[-1] < 40.0
-    # Steps: the broken-beam count rises in at least 5 separate jumps, and the pressure is flat
-    # (within 0.2 MPa over 0.05 s) somewhere between the first and the last break.
+    # Steps: the broken-beam count rises in at least 5 separate jumps, and between the first and
+    # the last break the pressure falls faster in the records with a break than in those without.
     jumps = np.flatnonzero(np.diff(h["n_broken"].to_numpy()) > 0)
     assert len(jumps) >= 5
-    between = p[jumps[0]:jumps[-1]]
-    assert len(between) > 5 and np.min(np.abs(between[5:] - between[:-5])) < 0.2
+    assert _drop_with_breaks_over_drop_without(h) > 1.3
     volume = h["V"].to_numpy()
     assert volume[-1] > 3.0 and np.all(np.diff(volume) > -0.05 * volume[-1])
     # Area and perimeter grow in steps (Fig. 7): the perimeter jumps (> 0.5 m) only in record
@@ -155,19 +160,30 @@ def test_column_law_fracture_grows_in_steps_from_47_mpa():
     assert res.stop_reason in ("breakthrough", "equilibrium")
 
 
+def _drop_with_breaks_over_drop_without(history) -> float:
+    """Mean pressure drop per record interval with a break over that without one, between the
+    first and the last break: 1 for a pressure that falls smoothly, large for a staircase."""
+    drop = -np.diff(history["p"].to_numpy())
+    broke = np.diff(history["n_broken"].to_numpy()) > 0
+    first, last = np.flatnonzero(broke)[[0, -1]]
+    drop, broke = drop[first:last + 1], broke[first:last + 1]
+    assert (~broke).any(), "no record without a break between the first and the last"
+    return drop[broke].mean() / drop[~broke].mean()
+
+
 def _fluid_extent_ratio(sigma_x: float, sigma_y: float) -> float:
-    # At 35x35 (the bundled 45x45 takes ~4 min a run): the cracks reach the edge there, but their
-    # direction is already the stress's (seed 1: x/y 3.13, swapped 0.41). At the paper's 25x25 this
-    # rock's cracks are shorter than the window allows to orient (1.29 and 0.61; docs/CALIBRATION.md).
-    cfg = hf.scenario("fig8c-cal").replace(sigma_x=sigma_x, sigma_y=sigma_y, seed=1, nx=35, ny=35,
+    # At the paper's 25x25 (the bundled 45x45 takes ~5 min a run): the cracks reach the edge
+    # there, but their direction is already the stress's (seed 1: x/y 3.28, swapped 0.52;
+    # docs/CALIBRATION.md "Figs. 4-9: friction and Y = 0.75 E").
+    cfg = hf.scenario("fig8c-cal").replace(sigma_x=sigma_x, sigma_y=sigma_y, seed=1, nx=25, ny=25,
                                            quasi_static_sync_every=0.1)
     res = hf.Simulation(cfg).run(record_every=0.1, snapshot_every=None, checkpoint_every=None)
     return hf.analysis.anisotropy(res, source="fluid")
 
 
 def test_fracture_runs_normal_to_the_least_stress_and_the_swap_swaps_it():
-    """fig8c-cal at 35x35 (sigma_x = 3 sigma_y, bonds cemented under the stress, elastic far
-    field): the fluid-filled fracture is longer along x than along y; with the stresses
+    """fig8c-cal at 25x25 (sigma_x = 3 sigma_y, bonds cemented in the settled, frictional
+    packing, elastic far field): the fluid-filled fracture is longer along x than along y; with the stresses
     swapped, along y."""
     along_x = _fluid_extent_ratio(103.5e6, 34.5e6)
     along_y = _fluid_extent_ratio(34.5e6, 103.5e6)
@@ -178,7 +194,7 @@ def test_fracture_runs_normal_to_the_least_stress_and_the_swap_swaps_it():
 def test_fig7_cal_arrests_inside_its_elastic_far_field():
     """The bundled fig7-cal (30x30 in the elastic far field, docs/CALIBRATION.md): the crack
     started at 47 MPa grows in steps and arrests inside the domain — the equilibrium rule fires,
-    not breakthrough — at a pressure far below the onset (measured: 17.4 MPa for seed 1; free
+    not breakthrough — at a pressure far below the onset (measured: 13.9 MPa for seed 1; free
     sides break through, walls arrested the 2.25 % rock at 23.5-36.4 MPa)."""
     sim = hf.Simulation(hf.scenario("fig7-cal").replace(seed=1, record_every=0.05, quasi_static_sync_every=0.05))
     res = sim.run(snapshot_every=None, checkpoint_every=None)
@@ -187,3 +203,5 @@ def test_fig7_cal_arrests_inside_its_elastic_far_field():
     assert 10e6 < sim.pressure < 25e6
     jumps = np.flatnonzero(np.diff(res.history["n_broken"].to_numpy()) > 0)
     assert len(jumps) >= 5
+    # In steps: measured 2.8x faster at the breaks (seed 1, records every 0.05 s).
+    assert _drop_with_breaks_over_drop_without(res.history) > 2.0

@@ -79,12 +79,12 @@ def test_bad_sync_interval_names_the_field():
         hf.scenario("quick").replace(quasi_static_sync_every=0.0)
 
 
-@pytest.mark.parametrize("p0, breaks", [(38e6, False), (47e6, True)])
+@pytest.mark.parametrize("p0, breaks", [(34e6, False), (47e6, True)])
 def test_column_law_mechanics_are_the_dynamic_ones_step_for_step(p0, breaks):
     """Under the column law (Eq. 9) the pressure depends on the opened volume alone, so the
     fluid time drives nothing but the stop rules and the records: a quasi-static run is the
     dynamic run step for step, its clock only runs ahead while the rock is quiet (docs/MODEL.md
-    §11). fig7-cal at 12x12: from 38 MPa nothing breaks and the clock runs ~4x ahead; from 47 MPa
+    §11). fig7-cal at 12x12: from 34 MPa nothing breaks and the clock runs ~4x ahead; from 47 MPa
     the crack breaks through. (At 30x30, where it arrests, both loadings break the same beams in
     the same steps: docs/PERFORMANCE.md.)"""
     cfg = hf.scenario("fig7-cal").replace(nx=12, ny=12, seed=1, p0=p0, equilibrium_window=2.0, vtk=False)

@@ -121,7 +121,7 @@ def test_settled_bonds_survive_a_checkpoint():
 
 
 def _settle(n: int, **over) -> tuple[np.ndarray, np.ndarray, hf.Simulation]:
-    """The bond-free packing of fig8c-cal's rock settled under its border elements, no fluid:
+    """The bond-free packing of fig8c-cal's rock (frictional unless `over` says otherwise) settled under its border elements, no fluid:
     (centre offsets of the polygons as built, their displacements, the simulation)."""
     cfg = hf.scenario("fig8c-cal").replace(nx=n, ny=n, fluid_model="none", t_end=0.01, **over)
     sim = hf.Simulation(cfg)
@@ -160,10 +160,11 @@ def test_the_bond_free_packing_settles_under_equal_stresses_only():
     (docs/CALIBRATION.md, "Figs. 8-9: the rock at t = 0")."""
     def load(sim, sigma):
         return np.asarray(sim.core.border_state())[:, 2] / (sigma * 10 * 4.8 * 0.3)
-    *_, equal = _settle(10, sigma_x=69e6, sigma_y=69e6, settle_max_time=4.0, settle_remap=True)
+    frictionless = dict(contact_friction=0.0, settle_remap=True)
+    *_, equal = _settle(10, sigma_x=69e6, sigma_y=69e6, settle_max_time=4.0, **frictionless)
     assert equal.core.settle_time < 2.0  # by the rule, before settle_max_time
-    offset, moved_2, _ = _settle(10, settle_max_time=2.0, settle_remap=True)
-    _, moved_4, unequal = _settle(10, settle_max_time=4.0, settle_remap=True)
+    offset, moved_2, _ = _settle(10, settle_max_time=2.0, **frictionless)
+    _, moved_4, unequal = _settle(10, settle_max_time=4.0, **frictionless)
     assert unequal.core.settle_time == pytest.approx(4.5)
     assert np.max(np.abs(load(unequal, np.array([103.5e6, 103.5e6, 34.5e6, 34.5e6])))) > 5e-3
     # Still flowing: compressed along x and stretched along y by more at 4 s than at 2 s.
@@ -187,10 +188,12 @@ def test_with_contact_friction_the_bond_free_packing_holds_three_to_one():
 def test_cemented_under_the_mean_stress_the_calibrated_rock_cannot_carry_the_deviator():
     """bond_rest_state = "mean_stress": settled and cemented under (sigma_x + sigma_y) / 2, then
     the deviator (+-34.5 MPa at 3:1) ramps up on the bonded rock. The calibrated strength
-    (E t = 34.5 MPa) does not hold it: most beams break while settling. Without a deviator
-    (sigma_x = sigma_y) none does (docs/CALIBRATION.md, "Figs. 8-9: the rock at t = 0")."""
-    *_, deviator = _settle(10, bond_rest_state="mean_stress", settle_remap=True)
-    *_, equal = _settle(10, bond_rest_state="mean_stress", settle_remap=True, sigma_x=69e6, sigma_y=69e6)
+    (E t = 34.5 MPa) does not hold it when the polygons are frictionless (as measured then, Y = 2 E):
+    most beams break while settling. Without a deviator (sigma_x = sigma_y) none does
+    (docs/CALIBRATION.md, "Figs. 8-9: the rock at t = 0")."""
+    before = dict(bond_rest_state="mean_stress", settle_remap=True, contact_friction=0.0, granular_modulus=3.45e9)
+    *_, deviator = _settle(10, **before)
+    *_, equal = _settle(10, sigma_x=69e6, sigma_y=69e6, **before)
     assert equal.n_broken == 0
     assert deviator.n_broken > 0.5 * deviator.core.n_beams, (deviator.n_broken, deviator.core.n_beams)
 
