@@ -260,3 +260,58 @@ def test_energies_and_counters_finite_and_undeformed_polygons_tile_domain():
     assert sim.kinetic_energy >= 0 and sim.elastic_energy >= 0
     assert np.isfinite(sim.positions).all() and np.isfinite(sim.velocities).all()
     assert sim.n_broken == 0  # free, unloaded rock at rest stays intact
+
+
+def test_rest_measures_point_at_the_loaded_polygon_and_scale_with_its_load():
+    """What the quasi-static clock judges on, read from outside: a load on one polygon of a rock
+    at rest makes that polygon the worst, with an imbalance proportional to the load."""
+    def measures(load: float) -> dict:
+        sim = hf.Simulation(hf.Config().replace(nx=7, ny=5))
+        sim.core.set_external_load(17, load, -0.5 * load, 0.0)
+        sim.step(1)
+        return sim.core.rest_measures()
+
+    small, large = measures(1e5), measures(2e5)
+    for m in (small, large):
+        assert m["worst_polygon"] == 17
+        assert m["imbalance"] == max(m["polygon_imbalance"], m["border_imbalance"])
+        # The rock's weight by default: no beam near a threshold, so the lowest, 0.1.
+        assert m["criticality"] < 0.1 and m["strain_lag"] == pytest.approx(0.1 * m["imbalance"])
+        assert m["lagging_polygon"] == 17
+        assert m["worst_border"] in (None, "left", "right", "bottom", "top")
+    assert large["polygon_imbalance"] == pytest.approx(2 * small["polygon_imbalance"], rel=1e-3)
+
+
+@pytest.mark.parametrize("local", [False, True])
+def test_with_local_lag_the_clock_weighs_a_polygon_by_its_own_beams(local):
+    """A polygon lagging far from any strained beam times no break: with
+    ``quasi_static_local_lag`` the clock's lag is a polygon's imbalance times the criticality
+    of the beams it and its neighbours hold (docs/MODEL.md §11); by default the rock's largest
+    imbalance times the rock's criticality."""
+    stretched, loaded = 17, 0
+
+    def measures(shift: float, load: float) -> dict:
+        sim = hf.Simulation(hf.Config().replace(nx=7, ny=5, quasi_static_local_lag=local))
+        pos = sim.positions.copy()
+        pos[stretched, 0] += shift  # strains the polygon's beams; they pull it back
+        sim.positions = pos
+        sim.core.set_external_load(loaded, load, 0.0, 0.0)
+        sim.step(1)
+        return sim.core.rest_measures()
+
+    rock = hf.Config()
+    shift = 0.4 * rock.threshold_tensile * rock.cell  # ~40 % of the tensile threshold
+    alone = measures(shift, 0.0)
+    assert alone["worst_polygon"] == alone["lagging_polygon"] == stretched
+    assert 0.2 < alone["criticality"] < 1.0
+    assert alone["strain_lag"] == pytest.approx(alone["polygon_imbalance"] * alone["criticality"])
+    per_newton = measures(0.0, 1.0)["polygon_imbalance"]
+    both = measures(shift, 3.0 * alone["polygon_imbalance"] / per_newton)
+    assert both["worst_polygon"] == loaded
+    assert both["polygon_imbalance"] == pytest.approx(3.0 * alone["polygon_imbalance"], rel=1e-3)
+    if local:  # polygon 0 is two beams from the stretched one: its weight is the floor, 0.1
+        assert both["lagging_polygon"] == stretched
+        assert both["strain_lag"] == pytest.approx(alone["strain_lag"], rel=1e-3)
+    else:
+        assert both["lagging_polygon"] == loaded
+        assert both["strain_lag"] == pytest.approx(both["imbalance"] * both["criticality"], rel=1e-12)

@@ -32,6 +32,11 @@ class Simulation:
     @property
     def fluid_speedup(self) -> int:
         """Fluid-time step of the last step in units of dt (1 in dynamic loading)."""
+    def rest_measures(self) -> dict:
+        """What the quasi-static clock judges "at rest" on, at the last step: 'imbalance',
+        'polygon_imbalance', 'worst_polygon' (index or None), 'border_imbalance', 'worst_border'
+        ('left' | 'right' | 'bottom' | 'top' or None), 'criticality' and 'strain_lag' (compared
+        with quasi_static_force_tolerance; docs/MODEL.md §11)."""
     @property
     def time(self) -> float:
         """Fluid time (s), 0 at the start of the fluid phase; stays 0 while settling."""

@@ -455,6 +455,23 @@ impl PySimulation {
         self.sim.state.clock.speedup
     }
 
+    /// What the quasi-static clock judges "at rest" on (docs/MODEL.md §11), at the last step:
+    /// imbalance (polygons' and borders'), criticality, the strain lag the clock compares with
+    /// `quasi_static_force_tolerance`, and where the largest imbalance sits.
+    fn rest_measures<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let m = self.sim.rest_measures();
+        let d = PyDict::new(py);
+        d.set_item("imbalance", m.imbalance)?;
+        d.set_item("polygon_imbalance", m.polygon_imbalance)?;
+        d.set_item("worst_polygon", m.worst_polygon)?;
+        d.set_item("border_imbalance", m.border_imbalance)?;
+        d.set_item("worst_border", m.worst_border.map(|s| ["left", "right", "bottom", "top"][s]))?;
+        d.set_item("criticality", m.criticality)?;
+        d.set_item("strain_lag", m.strain_lag)?;
+        d.set_item("lagging_polygon", m.lagging_polygon)?;
+        Ok(d)
+    }
+
     /// Seconds spent in each named stage.
     fn stage_times<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);

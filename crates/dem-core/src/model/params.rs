@@ -340,6 +340,9 @@ pub struct Params {
     /// past one, nor past `t_end`, and nothing else (records, snapshots, checkpoints, the end of
     /// a `run` call) cuts a step, so the outputs asked for cannot change the result.
     pub quasi_static_sync_every: f64,
+    /// Weigh each polygon's imbalance by the criticality of the beams it and its neighbours
+    /// hold, instead of the rock's largest (docs/MODEL.md §11).
+    pub quasi_static_local_lag: bool,
 }
 
 impl Default for Params {
@@ -401,6 +404,7 @@ impl Default for Params {
             quasi_static_force_tolerance: 5e-3,
             quasi_static_quiet_steps: 200,
             quasi_static_sync_every: 1.0,
+            quasi_static_local_lag: false,
         }
     }
 }

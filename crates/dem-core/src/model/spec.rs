@@ -146,6 +146,10 @@ pub const PARAM_SPEC: &[ParamSpec] = &[
         "The quasi-static clock lands on every multiple of this fluid time (and on t_end) and never steps past \
          one; records asked at other times are taken at the first step at or after them, so the outputs never \
          change the result"),
+    spec!(quasi_static_local_lag, "-", Domain::Flag,
+        "Weigh each polygon's imbalance by the criticality of its own and its neighbours' beams instead of \
+         the rock's largest: a polygon lagging far from any beam near its threshold does not hold the clock \
+         (docs/MODEL.md)"),
 ];
 
 /// The schema entry of `name`.

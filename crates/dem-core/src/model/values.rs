@@ -50,7 +50,7 @@ macro_rules! float_fields {
 }
 macro_rules! bool_fields {
     ($m:ident) => {
-        $m!(leakoff, force_dt, stop_at_equilibrium, stop_at_breakthrough, settle_remap)
+        $m!(leakoff, force_dt, stop_at_equilibrium, stop_at_breakthrough, settle_remap, quasi_static_local_lag)
     };
 }
 

@@ -33,20 +33,41 @@ pub fn break_mode(tensile: f64, shear: f64, rotation: f64, params: &Params, fact
     }
 }
 
-/// How close the rock is to a break: the largest ratio, over the intact beams, of a strain of
-/// Eq. (4) (tensile strain, shear strain, end rotation) to its threshold (1: the beam breaks).
-/// 0 when no beam is intact. Used by the quasi-static fluid clock (pipeline::loading).
-pub fn criticality(beams: &Beams, params: &Params) -> f64 {
-    // One division per beam (by its factor): this runs every quasi-static step.
-    let (to_t, to_s, to_a) = (1.0 / params.threshold_tensile, 1.0 / params.threshold_shear, 1.0 / params.threshold_angle);
-    let mut worst: f64 = 0.0;
-    for b in 0..beams.len() {
-        if beams.intact[b] {
-            let nominal = (beams.strain_tensile[b] * to_t).max(beams.strain_shear[b] * to_s).max(beams.end_rotation[b] * to_a);
-            worst = worst.max(nominal / beams.threshold_factor[b]);
+/// The strains of Eq. (4) of one beam over their thresholds: the largest of tensile strain,
+/// shear strain and end rotation, each over its threshold (1: the beam breaks).
+#[derive(Clone, Copy, Debug)]
+pub struct Criticality {
+    // Reciprocal nominal thresholds: one division per beam (by its factor), as this runs every
+    // quasi-static step.
+    to_tensile: f64,
+    to_shear: f64,
+    to_angle: f64,
+}
+
+impl Criticality {
+    pub fn new(params: &Params) -> Self {
+        Criticality {
+            to_tensile: 1.0 / params.threshold_tensile,
+            to_shear: 1.0 / params.threshold_shear,
+            to_angle: 1.0 / params.threshold_angle,
         }
     }
-    worst
+
+    /// Of beam `b` (intact or not).
+    #[inline]
+    pub fn of(&self, beams: &Beams, b: usize) -> f64 {
+        let nominal = (beams.strain_tensile[b] * self.to_tensile)
+            .max(beams.strain_shear[b] * self.to_shear)
+            .max(beams.end_rotation[b] * self.to_angle);
+        nominal / beams.threshold_factor[b]
+    }
+}
+
+/// How close the rock is to a break: the largest `Criticality` over the intact beams. 0 when no
+/// beam is intact. Used by the quasi-static fluid clock (pipeline::loading).
+pub fn criticality(beams: &Beams, params: &Params) -> f64 {
+    let scale = Criticality::new(params);
+    (0..beams.len()).filter(|&b| beams.intact[b]).map(|b| scale.of(beams, b)).fold(0.0, f64::max)
 }
 
 /// Applies Eq. (4) to every intact beam with the strains of the last force evaluation, marks

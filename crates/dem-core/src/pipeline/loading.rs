@@ -14,6 +14,30 @@
 
 use crate::model::{Loading, Params};
 
+/// What the clock judges "at rest" on, with where it sits (`Simulation::rest_measures`; a
+/// diagnostic, not part of the run state).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RestMeasures {
+    /// The larger of the polygons' and the borders' imbalance.
+    pub imbalance: f64,
+    /// Largest net force (or torque over the radius) on a free polygon over the load scale.
+    pub polygon_imbalance: f64,
+    /// The polygon it is on (None if no polygon has a net force).
+    pub worst_polygon: Option<usize>,
+    /// Largest net force on a free border element over its load.
+    pub border_imbalance: f64,
+    /// The element it is on (0 left, 1 right, 2 bottom, 3 top; None if none has a net force).
+    pub worst_border: Option<usize>,
+    /// Largest strain of an intact beam over its threshold (physics::breaking::criticality).
+    pub criticality: f64,
+    /// The lag the clock compares with its tolerance: the largest `strain_lag` of a polygon
+    /// (its imbalance and the criticality of its own beams) or of a border element (its
+    /// imbalance and the rock's criticality).
+    pub strain_lag: f64,
+    /// The polygon whose lag that is (None if it is a border element's, or nothing lags).
+    pub lagging_polygon: Option<usize>,
+}
+
 /// State of the controller (part of the run state: checkpointed).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct FluidClock {
@@ -32,11 +56,10 @@ impl Default for FluidClock {
 impl FluidClock {
     /// The fluid-time step (in units of dt) of this mechanical step.
     ///
-    /// `broke`: a beam broke in this step; `imbalance`: the largest net force on a polygon over
-    /// the load scale (0 at rest); `criticality`: the largest strain of an intact beam over its
-    /// threshold (physics::breaking::criticality); `ticks_left`: steps of dt to the next
-    /// fluid-time target (the clock never steps past it).
-    pub fn advance(&mut self, params: &Params, broke: bool, imbalance: f64, criticality: f64, ticks_left: u64) -> u64 {
+    /// `broke`: a beam broke in this step; `lag`: how far the rock lags behind its load, in
+    /// units of the thresholds (`RestMeasures::strain_lag`; 0 at rest); `ticks_left`: steps of
+    /// dt to the next fluid-time target (the clock never steps past it).
+    pub fn advance(&mut self, params: &Params, broke: bool, lag: f64, ticks_left: u64) -> u64 {
         if params.loading == Loading::Dynamic {
             return 1;
         }
@@ -45,7 +68,7 @@ impl FluidClock {
             return 1;
         }
         self.quiet_steps = self.quiet_steps.saturating_add(1);
-        if !(strain_lag(imbalance, criticality) <= params.quasi_static_force_tolerance) {
+        if !(lag <= params.quasi_static_force_tolerance) {
             // Too fast for the rock to follow (or NaN): halve.
             self.speedup = (self.speedup / 2).max(1);
         } else if self.quiet_steps >= params.quasi_static_quiet_steps {
@@ -100,7 +123,7 @@ mod tests {
     fn dynamic_is_always_one() {
         let mut c = FluidClock::default();
         for _ in 0..1000 {
-            assert_eq!(c.advance(&Params::default(), false, 0.0, 1.0, u64::MAX), 1);
+            assert_eq!(c.advance(&Params::default(), false, 0.0, u64::MAX), 1);
         }
     }
 
@@ -110,21 +133,21 @@ mod tests {
         let mut c = FluidClock::default();
         let mut last = 0;
         for k in 0..200 {
-            last = c.advance(&p, false, 0.0, 1.0, u64::MAX);
+            last = c.advance(&p, false, strain_lag(0.0, 1.0), u64::MAX);
             if k < 9 {
                 assert_eq!(last, 1, "grew before the quiet steps at step {k}");
             }
         }
         assert_eq!(last, 100);
-        assert_eq!(c.advance(&p, false, 1.0, 1.0, u64::MAX), 50);
-        assert_eq!(c.advance(&p, false, f64::NAN, 1.0, u64::MAX), 25);
-        assert_eq!(c.advance(&p, true, 0.0, 1.0, u64::MAX), 1);
+        assert_eq!(c.advance(&p, false, strain_lag(1.0, 1.0), u64::MAX), 50);
+        assert_eq!(c.advance(&p, false, strain_lag(f64::NAN, 1.0), u64::MAX), 25);
+        assert_eq!(c.advance(&p, true, strain_lag(0.0, 1.0), u64::MAX), 1);
         assert_eq!(c.quiet_steps, 0);
         // Never past the next target.
         for _ in 0..200 {
-            c.advance(&p, false, 0.0, 1.0, u64::MAX);
+            c.advance(&p, false, strain_lag(0.0, 1.0), u64::MAX);
         }
-        assert_eq!(c.advance(&p, false, 0.0, 1.0, 7), 7);
+        assert_eq!(c.advance(&p, false, strain_lag(0.0, 1.0), 7), 7);
     }
 
     #[test]
@@ -133,18 +156,18 @@ mod tests {
         let tol = p.quasi_static_force_tolerance;
         let quiet = |c: &mut FluidClock| {
             for _ in 0..200 {
-                c.advance(&p, false, 0.0, 1.0, u64::MAX);
+                c.advance(&p, false, strain_lag(0.0, 1.0), u64::MAX);
             }
         };
         let mut c = FluidClock::default();
         quiet(&mut c);
         // Imbalance 5x the tolerance at a fifth of the breaking strains: not too fast.
-        assert_eq!(c.advance(&p, false, 5.0 * tol, 0.19, u64::MAX), 100);
+        assert_eq!(c.advance(&p, false, strain_lag(5.0 * tol, 0.19), u64::MAX), 100);
         // The same imbalance near breaking: halve.
-        assert_eq!(c.advance(&p, false, 5.0 * tol, 0.9, u64::MAX), 50);
+        assert_eq!(c.advance(&p, false, strain_lag(5.0 * tol, 0.9), u64::MAX), 50);
         // No weight below MIN_CRITICALITY: 11x the tolerance is too fast even with no strain.
         quiet(&mut c);
-        assert_eq!(c.advance(&p, false, 11.0 * tol, 0.0, u64::MAX), 50);
+        assert_eq!(c.advance(&p, false, strain_lag(11.0 * tol, 0.0), u64::MAX), 50);
         assert_eq!(strain_lag(2.0, 3.0), 2.0);
         assert!(strain_lag(f64::NAN, 0.5).is_nan());
     }

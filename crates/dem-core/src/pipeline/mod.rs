@@ -12,4 +12,5 @@ pub mod simulation;
 pub mod stop_rules;
 pub mod timers;
 
+pub use loading::RestMeasures;
 pub use simulation::{BreakEvent, Phase, RunState, Simulation, StopReason};

@@ -431,12 +431,8 @@ impl Simulation {
             Phase::Running => {
                 let p = &self.model.params;
                 let ticks_left = super::loading::ticks_to_landing(self.state.fluid_ticks, p);
-                let (imbalance, criticality) = if p.loading == crate::model::Loading::QuasiStatic {
-                    (self.imbalance(), crate::physics::breaking::criticality(&self.model.beams, p))
-                } else {
-                    (0.0, 0.0)
-                };
-                let ticks = self.state.clock.advance(p, broke, imbalance, criticality, ticks_left);
+                let lag = if p.loading == crate::model::Loading::QuasiStatic { self.rest_measures().strain_lag } else { 0.0 };
+                let ticks = self.state.clock.advance(p, broke, lag, ticks_left);
                 self.state.fluid_ticks += ticks;
                 self.state.time = self.state.fluid_ticks as f64 * dt;
                 Ok(ticks)
@@ -445,31 +441,89 @@ impl Simulation {
         }
     }
 
-    /// How far the rock is from rest: the largest net force (or torque over the polygon's
-    /// radius) on a free polygon, and the largest net border force, over the load scale
-    /// (pressure or tectonic stress times a mean polygon size times h). The load scale is at
+    /// How far the rock is from rest (docs/MODEL.md §11): the net force (or torque over the
+    /// polygon's radius) on each free polygon, and the net force on each free border element,
+    /// over the load scale (pressure or tectonic stress times a mean polygon size times h; at
     /// least `MIN_LOAD_SCALE`: below it nothing in the rock happens, and at the start of an
-    /// injection (p = 0) the ratio needs a scale.
-    fn imbalance(&self) -> f64 {
-        let (b, p, br) = (&self.model.bodies, &self.model.params, &self.model.borders);
+    /// injection, p = 0, the ratio needs a scale). The clock's lag weights the imbalance by the
+    /// rock's criticality, or with `quasi_static_local_lag` a polygon's by that of the beams
+    /// it and its neighbours hold. Read-only: a user can see what a run waits on.
+    pub fn rest_measures(&self) -> super::loading::RestMeasures {
+        use super::loading::strain_lag;
+        let (b, p, br, beams) = (&self.model.bodies, &self.model.params, &self.model.borders, &self.model.beams);
         let stress = self.state.pressure.abs().max(p.sigma_x).max(p.sigma_y).max(MIN_LOAD_SCALE);
         let force_scale = stress * self.mean_size * p.thickness;
-        let mut worst: f64 = 0.0;
-        for i in 0..b.len() {
+        let imbalance_of = |i: usize| {
             if b.active[i] && !b.fixed[i] {
-                worst = worst.max(b.force[i].norm()).max(b.torque[i].abs() / b.equal_radius[i]);
+                b.force[i].norm().max(b.torque[i].abs() / b.equal_radius[i]) / force_scale
+            } else {
+                0.0
+            }
+        };
+        let mut m = super::loading::RestMeasures {
+            imbalance: 0.0,
+            polygon_imbalance: 0.0,
+            worst_polygon: None,
+            border_imbalance: 0.0,
+            worst_border: None,
+            criticality: 0.0,
+            strain_lag: 0.0,
+            lagging_polygon: None,
+        };
+        for i in 0..b.len() {
+            let r = imbalance_of(i);
+            if r > m.polygon_imbalance {
+                (m.polygon_imbalance, m.worst_polygon) = (r, Some(i));
             }
         }
-        let mut ratio = worst / force_scale;
+        let scale = crate::physics::breaking::Criticality::new(p);
+        if p.quasi_static_local_lag {
+            // A polygon's weight is the largest criticality of the beams it and its neighbours
+            // (across any beam, intact or broken: broken ones still touch) hold: a lag next to a
+            // beam near its threshold loads that beam directly.
+            let mut own = vec![0.0f64; b.len()];
+            for beam in (0..beams.len()).filter(|&k| beams.intact[k]) {
+                let criticality = scale.of(beams, beam);
+                m.criticality = m.criticality.max(criticality);
+                for end in [beams.body_i[beam], beams.body_j[beam]] {
+                    own[end] = own[end].max(criticality);
+                }
+            }
+            let mut weight = own.clone();
+            for beam in 0..beams.len() {
+                let (i, j) = (beams.body_i[beam], beams.body_j[beam]);
+                let both = own[i].max(own[j]);
+                weight[i] = weight[i].max(both);
+                weight[j] = weight[j].max(both);
+            }
+            for (i, &w) in weight.iter().enumerate() {
+                let lag = strain_lag(imbalance_of(i), w);
+                if lag > m.strain_lag {
+                    (m.strain_lag, m.lagging_polygon) = (lag, Some(i));
+                }
+            }
+        } else {
+            // Every polygon weighted by the rock's largest criticality.
+            m.criticality = (0..beams.len()).filter(|&k| beams.intact[k]).map(|k| scale.of(beams, k)).fold(0.0, f64::max);
+            (m.strain_lag, m.lagging_polygon) = (strain_lag(m.polygon_imbalance, m.criticality), m.worst_polygon);
+        }
         for s in 0..4 {
             if br.active[s] && !br.fixed[s] {
                 // An element without stress (on the elastic far field) carries only what the
                 // rock pushes: held to the polygons' scale.
                 let load = if br.stress[s] > 0.0 { br.load(s, 1.0, p.thickness) } else { force_scale };
-                ratio = ratio.max(br.force[s].abs() / load);
+                let r = br.force[s].abs() / load;
+                if r > m.border_imbalance {
+                    (m.border_imbalance, m.worst_border) = (r, Some(s));
+                }
             }
         }
-        ratio
+        let border_lag = strain_lag(m.border_imbalance, m.criticality);
+        if border_lag > m.strain_lag {
+            (m.strain_lag, m.lagging_polygon) = (border_lag, None);
+        }
+        m.imbalance = m.polygon_imbalance.max(m.border_imbalance);
+        m
     }
 
     /// Eq. (9) or (14) at the current fluid time, volume and lost volume.
