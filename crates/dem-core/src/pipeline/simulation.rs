@@ -470,41 +470,26 @@ impl Simulation {
             strain_lag: 0.0,
             lagging_polygon: None,
         };
+        let weights = p.quasi_static_local_lag.then(|| self.local_criticality());
+        m.criticality = match &weights {
+            // Every intact beam's criticality is some polygon's weight, and no weight exceeds it.
+            Some(w) => w.iter().copied().fold(0.0, f64::max),
+            None => crate::physics::breaking::criticality(beams, p),
+        };
         for i in 0..b.len() {
             let r = imbalance_of(i);
             if r > m.polygon_imbalance {
                 (m.polygon_imbalance, m.worst_polygon) = (r, Some(i));
             }
-        }
-        let scale = crate::physics::breaking::Criticality::new(p);
-        if p.quasi_static_local_lag {
-            // A polygon's weight is the largest criticality of the beams it and its neighbours
-            // (across any beam, intact or broken: broken ones still touch) hold: a lag next to a
-            // beam near its threshold loads that beam directly.
-            let mut own = vec![0.0f64; b.len()];
-            for beam in (0..beams.len()).filter(|&k| beams.intact[k]) {
-                let criticality = scale.of(beams, beam);
-                m.criticality = m.criticality.max(criticality);
-                for end in [beams.body_i[beam], beams.body_j[beam]] {
-                    own[end] = own[end].max(criticality);
-                }
-            }
-            let mut weight = own.clone();
-            for beam in 0..beams.len() {
-                let (i, j) = (beams.body_i[beam], beams.body_j[beam]);
-                let both = own[i].max(own[j]);
-                weight[i] = weight[i].max(both);
-                weight[j] = weight[j].max(both);
-            }
-            for (i, &w) in weight.iter().enumerate() {
-                let lag = strain_lag(imbalance_of(i), w);
+            if let Some(w) = &weights {
+                let lag = strain_lag(r, w[i]);
                 if lag > m.strain_lag {
                     (m.strain_lag, m.lagging_polygon) = (lag, Some(i));
                 }
             }
-        } else {
+        }
+        if weights.is_none() {
             // Every polygon weighted by the rock's largest criticality.
-            m.criticality = (0..beams.len()).filter(|&k| beams.intact[k]).map(|k| scale.of(beams, k)).fold(0.0, f64::max);
             (m.strain_lag, m.lagging_polygon) = (strain_lag(m.polygon_imbalance, m.criticality), m.worst_polygon);
         }
         for s in 0..4 {
@@ -524,6 +509,29 @@ impl Simulation {
         }
         m.imbalance = m.polygon_imbalance.max(m.border_imbalance);
         m
+    }
+
+    /// The weight of each polygon's lag under `quasi_static_local_lag`: the largest criticality
+    /// of the intact beams it and its neighbours (across any beam, intact or broken: broken ones
+    /// still touch) hold — a lag next to a beam near its threshold loads that beam directly.
+    fn local_criticality(&self) -> Vec<f64> {
+        let beams = &self.model.beams;
+        let scale = crate::physics::breaking::Criticality::new(&self.model.params);
+        let mut own = vec![0.0f64; self.model.bodies.len()];
+        for beam in (0..beams.len()).filter(|&k| beams.intact[k]) {
+            let criticality = scale.of(beams, beam);
+            for end in [beams.body_i[beam], beams.body_j[beam]] {
+                own[end] = own[end].max(criticality);
+            }
+        }
+        let mut weight = own.clone();
+        for beam in 0..beams.len() {
+            let (i, j) = (beams.body_i[beam], beams.body_j[beam]);
+            let both = own[i].max(own[j]);
+            weight[i] = weight[i].max(both);
+            weight[j] = weight[j].max(both);
+        }
+        weight
     }
 
     /// Eq. (9) or (14) at the current fluid time, volume and lost volume.
