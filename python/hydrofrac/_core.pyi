@@ -161,9 +161,11 @@ class Simulation:
 def tessellate(nx: int, ny: int, cell: float, seed: int, jitter: float = 1.0) -> tuple[F64, list[F64]]:
     """(sites (N, 2), cells as CCW (k, 2) arrays)."""
 
-def overlap(a: F64, b: F64) -> Optional[dict]:
+def overlap(a: F64, b: F64, chord: str = "farthest_pair") -> Optional[dict]:
     """Overlap of two convex CCW polygons: {'area', 'contact_point' (2,), 'normal' (2,),
-    'centroid' (2,), 'chord' ((2, 2) or None)}; None if they do not overlap."""
+    'centroid' (2,), 'chord' ((2, 2) or None)}; None if they do not overlap. `chord`
+    ('farthest_pair' or 'area_gradient', the config's `contact_chord`) decides the chord when
+    the boundaries cross more than twice."""
 
 def leakoff_conductance(fracture_xy: F64, domain: tuple[float, float, float, float], spacing: float,
                         outer_radius: Optional[float] = None) -> dict:

@@ -90,6 +90,7 @@ class Config(BaseModel):
     shear_modulus: float = _core("shear_modulus")
     granular_modulus: float = _core("granular_modulus")
     contact_law: Literal["energy_conserving", "paper"] = _core("contact_law")
+    contact_chord: Literal["farthest_pair", "area_gradient"] = _core("contact_chord")
     contact_friction: float = _core("contact_friction")
     contact_shear_ratio: float = _core("contact_shear_ratio")
     damping: float = _core("damping")
@@ -209,7 +210,7 @@ CORE_KEYS = tuple(k for k in Config.model_fields if k not in PYTHON_ONLY_KEYS)
 
 TABLES: dict[str, tuple[str, ...]] = {
     "rock": ("nx", "ny", "cell", "seed", "jitter", "thickness", "density", "young_modulus",
-             "shear_modulus", "granular_modulus", "contact_law", "contact_friction",
+             "shear_modulus", "granular_modulus", "contact_law", "contact_chord", "contact_friction",
              "contact_shear_ratio", "damping", "threshold_tensile",
              "threshold_shear", "threshold_angle", "threshold_distribution", "threshold_exponent",
              "threshold_weibull_modulus", "threshold_seed", "bond_rest_state"),

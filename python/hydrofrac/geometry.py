@@ -90,11 +90,13 @@ def tessellate(nx: int, ny: int, cell: float, seed: int, jitter: float = 1.0) ->
     return Tessellation(np.asarray(sites), [np.asarray(c) for c in cells])
 
 
-def overlap(a: np.ndarray, b: np.ndarray) -> Optional[Overlap]:
-    """The core's overlap of two convex CCW polygons; None when they do not overlap."""
+def overlap(a: np.ndarray, b: np.ndarray, chord: str = "farthest_pair") -> Optional[Overlap]:
+    """The core's overlap of two convex CCW polygons; None when they do not overlap. ``chord``
+    ("farthest_pair" or "area_gradient", the config's ``contact_chord``) decides the chord
+    when the boundaries cross more than twice (docs/MODEL.md §4)."""
     a = np.ascontiguousarray(a, dtype=np.float64)
     b = np.ascontiguousarray(b, dtype=np.float64)
-    out = _core().overlap(a, b)
+    out = _core().overlap(a, b, chord)
     if out is None:
         return None
     chord = out.get("chord")

@@ -229,7 +229,15 @@ fn tessellate<'py>(py: Python<'py>, nx: i64, ny: i64, cell: f64, seed: u64, jitt
 
 /// Overlap of two convex CCW polygons (None when they do not overlap).
 #[pyfunction]
-fn overlap<'py>(py: Python<'py>, a: PyReadonlyArray2<'py, f64>, b: PyReadonlyArray2<'py, f64>) -> PyResult<Option<Bound<'py, PyDict>>> {
+#[pyo3(signature = (a, b, chord = "farthest_pair"))]
+fn overlap<'py>(
+    py: Python<'py>,
+    a: PyReadonlyArray2<'py, f64>,
+    b: PyReadonlyArray2<'py, f64>,
+    chord: &str,
+) -> PyResult<Option<Bound<'py, PyDict>>> {
+    let rule = dem_core::model::ChordRule::parse(chord)
+        .map_err(|_| PyValueError::new_err(format!("chord: must be farthest_pair or area_gradient; got {chord:?}")))?;
     let pa = polygon_from_array(&a, "a")?;
     let pb = polygon_from_array(&b, "b")?;
     for (name, p) in [("a", &pa), ("b", &pb)] {
@@ -242,7 +250,7 @@ fn overlap<'py>(py: Python<'py>, a: PyReadonlyArray2<'py, f64>, b: PyReadonlyArr
     }
     let ca = dem_core::geometry::polygon::mass_properties(&pa).centroid;
     let cb = dem_core::geometry::polygon::mass_properties(&pb).centroid;
-    let Some(ov) = guarded(|| Ok(clip::overlap(&pa, ca, &pb, cb)))? else { return Ok(None) };
+    let Some(ov) = guarded(|| Ok(clip::overlap_with(&pa, ca, &pb, cb, rule)))? else { return Ok(None) };
     let d = PyDict::new(py);
     d.set_item("area", ov.area)?;
     d.set_item("centroid", [ov.centroid.x, ov.centroid.y])?;

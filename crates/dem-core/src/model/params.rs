@@ -64,6 +64,24 @@ impl ContactLaw {
     }
 }
 
+pub use crate::geometry::clip::ChordRule;
+
+impl ChordRule {
+    pub fn parse(name: &str) -> Result<Self> {
+        match name {
+            "farthest_pair" => Ok(ChordRule::FarthestPair),
+            "area_gradient" => Ok(ChordRule::AreaGradient),
+            other => Err(DemError::param("contact_chord", format!("must be farthest_pair or area_gradient; got {other:?}"))),
+        }
+    }
+    pub fn name(self) -> &'static str {
+        match self {
+            ChordRule::FarthestPair => "farthest_pair",
+            ChordRule::AreaGradient => "area_gradient",
+        }
+    }
+}
+
 /// When the beams take their rest state (docs/MODEL.md §2a).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum BondRestState {
@@ -233,6 +251,8 @@ pub struct Params {
     pub granular_modulus: f64,
     /// Magnitude law of the overlap repulsion.
     pub contact_law: ContactLaw,
+    /// The chord of an overlap whose boundaries cross more than twice (docs/MODEL.md §4).
+    pub contact_chord: ChordRule,
     /// Coulomb friction coefficient mu of the polygon contacts (docs/MODEL.md §13): 0 is
     /// frictionless, the paper.
     pub contact_friction: f64,
@@ -354,6 +374,7 @@ impl Default for Params {
             shear_modulus: 13.8e9,
             granular_modulus: 69e9,
             contact_law: ContactLaw::EnergyConserving,
+            contact_chord: ChordRule::FarthestPair,
             contact_friction: 0.0,
             contact_shear_ratio: 0.5,
             damping: 1.622e5,

@@ -61,6 +61,10 @@ pub const PARAM_SPEC: &[ParamSpec] = &[
     spec!(contact_law, "-", Domain::Choice(&["energy_conserving", "paper"]),
         "Overlap repulsion magnitude: energy_conserving (Y h A L_chord / (L_c L_ref), equal to Eq. (5) for face \
          contacts of neighbours) or paper (Y h A / L_c as written; not a potential force, see docs/MODEL.md)"),
+    spec!(contact_chord, "-", Domain::Choice(&["farthest_pair", "area_gradient"]),
+        "Chord of an overlap whose boundaries cross more than twice: farthest_pair (the two crossings farthest \
+         apart) or area_gradient (the overlap area's gradient, continuous where a corner grazes a side; \
+         docs/MODEL.md §4). Two crossings: the chord joining them either way"),
     spec!(contact_friction, "-", NON_NEGATIVE,
         "Coulomb friction coefficient mu between polygons (tangential spring capped at mu times the normal \
          force, Cundall-Strack; docs/MODEL.md §13); 0 = frictionless, the paper"),

@@ -11,9 +11,9 @@
 //! polygons that are not neighbours): for the face contact of neighbours, where the chord is
 //! that side, it is exactly Eq. (5).
 
-use crate::geometry::clip::overlap;
+use crate::geometry::clip::overlap_with;
 use crate::geometry::Vec2;
-use crate::model::params::ContactLaw;
+use crate::model::params::{ChordRule, ContactLaw};
 
 /// What one overlapping pair does to its two members.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -57,8 +57,9 @@ pub fn overlap_repulsion(
     stiffness: f64,
     reference_length: f64,
     law: ContactLaw,
+    chord: ChordRule,
 ) -> Option<ContactResponse> {
-    let ov = overlap(a, centroid_a, b, centroid_b)?;
+    let ov = overlap_with(a, centroid_a, b, centroid_b, chord)?;
     // max(|q - p|, sqrt(A)) with one square root: sqrt is monotone and correctly rounded, so
     // comparing the squares first picks bitwise the same value.
     let chord2 = match ov.chord {

@@ -63,6 +63,19 @@ pub struct Overlap {
     pub chord: Option<(Vec2, Vec2)>,
 }
 
+/// How the chord (the normal, the contact point and, for the energy-conserving law, the length)
+/// is taken when the boundaries cross more than twice; with two crossings both rules are the
+/// chord joining them, bitwise the same (docs/MODEL.md §4).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum ChordRule {
+    /// The two crossings farthest apart.
+    #[default]
+    FarthestPair,
+    /// The overlap area's gradient: the sum of the pieces of `b`'s boundary inside `a`, acting
+    /// on the line the area's rotational gradient gives.
+    AreaGradient,
+}
+
 /// A fixed-capacity stack array that is never zero-filled: slots `0..n` are initialised.
 struct Stack<T: Copy, const N: usize> {
     buf: [MaybeUninit<T>; N],
@@ -407,13 +420,27 @@ fn bounding_box(p: &[Vec2]) -> (Vec2, f64, f64) {
 /// `centroid_b`; `None` when they do not overlap (area exactly zero).
 ///
 /// Polygons with fewer than 3 or more than [`MAX_VERTICES`] vertices give `None`.
+/// With more than two crossings the chord is the farthest pair ([`overlap_with`] chooses).
+#[inline]
 pub fn overlap(a: &[Vec2], centroid_a: Vec2, b: &[Vec2], centroid_b: Vec2) -> Option<Overlap> {
-    clip_overlap(a, centroid_a, b, centroid_b, true)
+    overlap_with(a, centroid_a, b, centroid_b, ChordRule::FarthestPair)
+}
+
+/// [`overlap`] with the chord taken by `rule` when the boundaries cross more than twice.
+pub fn overlap_with(a: &[Vec2], centroid_a: Vec2, b: &[Vec2], centroid_b: Vec2, rule: ChordRule) -> Option<Overlap> {
+    clip_overlap(a, centroid_a, b, centroid_b, rule, true)
 }
 
 /// [`overlap`], with or without the sliver shortcut (the tests check that it changes no bit).
 #[inline(always)]
-fn clip_overlap(a: &[Vec2], centroid_a: Vec2, b: &[Vec2], centroid_b: Vec2, sliver_shortcut: bool) -> Option<Overlap> {
+fn clip_overlap(
+    a: &[Vec2],
+    centroid_a: Vec2,
+    b: &[Vec2],
+    centroid_b: Vec2,
+    rule: ChordRule,
+    sliver_shortcut: bool,
+) -> Option<Overlap> {
     let (na, nb) = (a.len(), b.len());
     if !(3..=MAX_VERTICES).contains(&na) || !(3..=MAX_VERTICES).contains(&nb) {
         return None;
@@ -533,7 +560,62 @@ fn clip_overlap(a: &[Vec2], centroid_a: Vec2, b: &[Vec2], centroid_b: Vec2, sliv
             cross_buf.push(p);
         }
     }
-    finish_overlap(o, area, centroid, cross_buf.as_slice(), centroid_b - centroid_a)
+    let b_edges = || BoundaryOnB::of(pts, |i| labels >> i & 1 == 1);
+    finish_overlap(o, area, centroid, cross_buf.as_slice(), centroid_b - centroid_a, rule, b_edges)
+}
+
+/// What the part of the overlap's boundary that lies on `b` says about the area's gradient
+/// (local coordinates, the clipped polygon counter-clockwise): translating `b` by `d` changes
+/// the area by `perp(sum) . d` to first order (`-L n . d` of the chord), and turning it changes
+/// the area as a force along `perp(sum)` acting on the line `p . sum = moment` does
+/// (docs/MODEL.md §4).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(super) struct BoundaryOnB {
+    /// Sum of the `b`-edges (each `q - p`): with one run from crossing c0 to c1, `c1 - c0`.
+    sum: Vec2,
+    /// Sum over the `b`-edges of `(q - p) . (p + q) / 2`.
+    moment: f64,
+    /// Sum over the runs of `b`-edges (crossing to crossing) of their chord lengths, and of
+    /// their chords' midpoints weighted by length: a run born at a grazing corner weighs zero.
+    run_length: f64,
+    weighted_midpoints: Vec2,
+}
+
+impl BoundaryOnB {
+    /// From the clipped polygon `pts` and whether edge `i -> i + 1` lies on `b`.
+    pub(super) fn of(pts: &[Vec2], on_b: impl Fn(usize) -> bool) -> Self {
+        let n = pts.len();
+        let mut out = BoundaryOnB::default();
+        // The run through edge 0 may continue from edge n - 1: it is closed last.
+        let (mut open, mut wrapping): (Option<(Vec2, Vec2)>, Option<(Vec2, Vec2)>) = (None, None);
+        for i in 0..n {
+            if !on_b(i) {
+                match open.take() {
+                    Some(run) if on_b(0) && wrapping.is_none() && run.0 == pts[0] => wrapping = Some(run),
+                    Some(run) => out.add_run(run),
+                    None => {}
+                }
+                continue;
+            }
+            let (p, q) = (pts[i], pts[if i + 1 == n { 0 } else { i + 1 }]);
+            out.sum += q - p;
+            out.moment += (q - p).dot((p + q) * 0.5);
+            open = Some(open.map_or((p, q), |(start, _)| (start, q)));
+        }
+        match (open, wrapping) {
+            (Some((start, _)), Some((_, end))) => out.add_run((start, end)),
+            (open, wrapping) => {
+                open.into_iter().chain(wrapping).for_each(|run| out.add_run(run));
+            }
+        }
+        out
+    }
+
+    fn add_run(&mut self, (start, end): (Vec2, Vec2)) {
+        let length = (end - start).norm();
+        self.run_length += length;
+        self.weighted_midpoints += (start + end) * (0.5 * length);
+    }
 }
 
 /// The overlap from its area, centroid and boundary crossing points (relative to `o`; `dc` is
@@ -541,8 +623,31 @@ fn clip_overlap(a: &[Vec2], centroid_a: Vec2, b: &[Vec2], centroid_b: Vec2, sliv
 /// towards b and its midpoint; with fewer than two crossings (containment, identical polygons)
 /// the normal along the line of centroids at the overlap's centroid. Shared with the
 /// reference clip so that both decide the chord the same way.
-pub(super) fn finish_overlap(o: Vec2, area: f64, centroid: Vec2, cross: &[Vec2], dc: Vec2) -> Option<Overlap> {
+pub(super) fn finish_overlap(
+    o: Vec2,
+    area: f64,
+    centroid: Vec2,
+    cross: &[Vec2],
+    dc: Vec2,
+    rule: ChordRule,
+    on_b: impl FnOnce() -> BoundaryOnB,
+) -> Option<Overlap> {
     let nc = cross.len();
+    if nc > 2 && rule == ChordRule::AreaGradient {
+        // The exact generalisation of the chord (docs/MODEL.md §4): continuous where a vertex
+        // grazes a side and two crossings are born at one point, where the farthest pair jumps.
+        let boundary = on_b();
+        let g = boundary.sum;
+        let normal = unit(g.perp());
+        if normal != Vec2::ZERO && normal.is_finite() && boundary.run_length > 0.0 {
+            // On the line of action, nearest the runs' chords' weighted midpoint: with one run
+            // of positive length (the others born at a point), the chord's midpoint.
+            let mean = boundary.weighted_midpoints * (1.0 / boundary.run_length);
+            let point = mean + g * ((boundary.moment - mean.dot(g)) / g.norm2());
+            let (c0, c1) = (o + point - g * 0.5, o + point + g * 0.5);
+            return Some(Overlap { area, centroid, contact_point: o + point, normal, chord: Some((c0, c1)) });
+        }
+    }
     if nc >= 2 {
         // Exactly two: the chord. More (the ends of a thin sliver often cross three times, or
         // deep overlaps of rotated polygons): the farthest-apart pair spans the overlap.

@@ -1,7 +1,7 @@
 //! The clip as it was before the cost work (zero-filled buffers, no early-out, passes in the
 //! order of b's sides), kept to check the optimised [`super::overlap`] against it.
 #![allow(dead_code)]
-use super::{bbox, Overlap, MAX_VERTICES};
+use super::{bbox, ChordRule, Overlap, MAX_VERTICES};
 use crate::geometry::Vec2;
 
 /// Capacity of the clip buffers: a convex clip has at most `n_a + n_b` vertices.
@@ -87,7 +87,7 @@ fn clip_half_plane(cur: &Buf, out: &mut Buf, s: &mut [f64; CAP], p0: Vec2, e: Ve
 /// `centroid_b`; `None` when they do not overlap (area exactly zero).
 ///
 /// Polygons with fewer than 3 or more than [`MAX_VERTICES`] vertices give `None`.
-pub fn overlap_reference(a: &[Vec2], centroid_a: Vec2, b: &[Vec2], centroid_b: Vec2) -> Option<Overlap> {
+pub fn overlap_reference(a: &[Vec2], centroid_a: Vec2, b: &[Vec2], centroid_b: Vec2, rule: ChordRule) -> Option<Overlap> {
     let (na, nb) = (a.len(), b.len());
     if !(3..=MAX_VERTICES).contains(&na) || !(3..=MAX_VERTICES).contains(&nb) {
         return None;
@@ -154,5 +154,6 @@ pub fn overlap_reference(a: &[Vec2], centroid_a: Vec2, b: &[Vec2], centroid_b: V
             }
         }
     }
-    super::finish_overlap(o, area, centroid, &cross[..nc], centroid_b - centroid_a)
+    let b_edges = || super::BoundaryOnB::of(&poly.p[..n], |i| poly.on_b[i]);
+    super::finish_overlap(o, area, centroid, &cross[..nc], centroid_b - centroid_a, rule, b_edges)
 }

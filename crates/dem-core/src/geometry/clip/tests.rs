@@ -249,7 +249,7 @@ impl Worst {
     fn compare(&mut self, a: &[Vec2], b: &[Vec2], ca: Vec2, cb: Vec2, what: &str) -> bool {
         for (x, y, cx, cy) in [(a, b, ca, cb), (b, a, cb, ca)] {
             let new = overlap(x, cx, y, cy);
-            let old = reference::overlap_reference(x, cx, y, cy);
+            let old = reference::overlap_reference(x, cx, y, cy, ChordRule::FarthestPair);
             let (d, p) = extent_and_perimeter(x, y);
             let bound = 64.0 * U * d;
             match (new, old) {
@@ -394,7 +394,7 @@ fn several_outside_runs_take_the_general_pass() {
     ];
     let b = rect(-1.0, -1.0, 5.0, 0.5);
     let new = overlap(&a, c(&a), &b, c(&b)).unwrap();
-    let old = reference::overlap_reference(&a, c(&a), &b, c(&b)).unwrap();
+    let old = reference::overlap_reference(&a, c(&a), &b, c(&b), ChordRule::FarthestPair).unwrap();
     assert!((new.area - old.area).abs() < 1e-14, "{new:?} vs {old:?}");
     assert!((new.centroid - old.centroid).norm() < 1e-14);
     // Independent: 4 x 0.5 minus the two dips of the crown below y = 0.5 (triangles 0.75 wide,
@@ -441,8 +441,8 @@ fn sliver_shortcut_changes_no_bit() {
     let mut compared = 0usize;
     let mut same = |a: &[Vec2], b: &[Vec2], what: &dyn Fn() -> String| {
         for (x, y) in [(a, b), (b, a)] {
-            let with = clip_overlap(x, c(x), y, c(y), true);
-            let without = clip_overlap(x, c(x), y, c(y), false);
+            let with = clip_overlap(x, c(x), y, c(y), ChordRule::FarthestPair, true);
+            let without = clip_overlap(x, c(x), y, c(y), ChordRule::FarthestPair, false);
             assert_eq!(overlap_bits(&with), overlap_bits(&without), "{}: {with:?} vs {without:?}", what());
             compared += 1;
         }
@@ -586,4 +586,22 @@ fn packed_facing_side_is_the_scalar_argmin() {
             assert_eq!(facing_side(&p, c), scalar(&p, c), "nb={nb} trial={trial}");
         }
     }
+}
+
+#[test]
+fn the_boundary_on_b_joins_a_run_that_wraps_past_the_first_vertex() {
+    // A unit square whose edges 3 (0,1)->(0,0) and 0 (0,0)->(1,0) lie on b: one run from
+    // (0,1) to (1,0), even though the list of edges starts in its middle.
+    let square = rect(0.0, 0.0, 1.0, 1.0);
+    let on = |labels: [bool; 4]| BoundaryOnB::of(&square, |i| labels[i]);
+    let wrapped = on([true, false, false, true]);
+    assert_eq!(wrapped.sum, Vec2::new(1.0, -1.0));
+    assert!((wrapped.run_length - 2f64.sqrt()).abs() < 1e-15);
+    assert!((wrapped.weighted_midpoints * (1.0 / wrapped.run_length) - Vec2::new(0.5, 0.5)).norm() < 1e-15);
+    // Two runs (edges 0 and 2): their chords weigh 1 each, midpoints (0.5, 0) and (0.5, 1).
+    let two = on([true, false, true, false]);
+    assert_eq!(two.sum, Vec2::ZERO);
+    assert_eq!((two.run_length, two.weighted_midpoints), (2.0, Vec2::new(1.0, 1.0)));
+    // The moment: sum of (q - p) . (p + q) / 2 = (|q|^2 - |p|^2) / 2 along the run.
+    assert!((wrapped.moment - 0.0).abs() < 1e-15, "|(1,0)|^2 = |(0,1)|^2");
 }

@@ -49,6 +49,7 @@ impl ForceStage for BorderElements {
                     k,
                     reference_length,
                     law,
+                    params.contact_chord,
                 );
                 loads.load[item] = contact.map(|c| {
                     let on_body = -c.force_on_second;

@@ -54,6 +54,7 @@ impl ForceStage for OverlapContacts {
                 k,
                 reference_length,
                 params.contact_law,
+                params.contact_chord,
             );
             (k, c)
         };
