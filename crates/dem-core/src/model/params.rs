@@ -67,6 +67,7 @@ impl ContactLaw {
 pub use crate::geometry::clip::ChordRule;
 
 impl ChordRule {
+    /// The rule named by the config key `contact_chord`.
     pub fn parse(name: &str) -> Result<Self> {
         match name {
             "farthest_pair" => Ok(ChordRule::FarthestPair),
@@ -74,6 +75,7 @@ impl ChordRule {
             other => Err(DemError::param("contact_chord", format!("must be farthest_pair or area_gradient; got {other:?}"))),
         }
     }
+    /// The config name of the rule (what [`ChordRule::parse`] reads).
     pub fn name(self) -> &'static str {
         match self {
             ChordRule::FarthestPair => "farthest_pair",
