@@ -67,14 +67,16 @@ def _wet_beams(sim, beams):
     return np.array([tuple(m) in wet for m in mids])
 
 
+@pytest.mark.parametrize("outline", ["side_starts", "whole_sides"])
 @pytest.mark.parametrize("seed", range(18))
-def test_fluid_area_matches_the_void_of_the_rock_for_random_broken_sets(real_core, seed):
+def test_fluid_area_matches_the_void_of_the_rock_for_random_broken_sets(real_core, seed, outline):
     """Random cuts (fragments and islands included), then every rock cluster (polygons joined
     by intact or dry beams) moved rigidly at random — gaps and overlaps across the cracks. The
-    walk's area must equal shapely's: domain minus the union of the present polygons."""
+    walk's area must equal shapely's: domain minus the union of the present polygons, with
+    either outline (within a cluster the corners meet, so both are exact)."""
     rng = np.random.default_rng(seed)
     cfg = hf.Config().replace(nx=9, ny=9, fluid_model="constant", p0=1e6, snapshot_every=None,
-                              checkpoint_every=None, seed=seed + 1)
+                              checkpoint_every=None, seed=seed + 1, fluid_outline=outline)
     sim = hf.Simulation(cfg)
     x1, y1 = cfg.domain[2], cfg.domain[3]
     c = np.array([x1, y1]) / 2

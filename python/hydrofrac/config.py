@@ -119,6 +119,7 @@ class Config(BaseModel):
     column_section: float = _core("column_section")
     fluid_density: float = _core("fluid_density")
     gravity: float = _core("gravity")
+    fluid_outline: Literal["side_starts", "whole_sides"] = _core("fluid_outline")
     hole: Optional[tuple[float, float]] = _core("hole", strict=False)
     # --- leak-off
     leakoff: bool = _core("leakoff")
@@ -217,7 +218,7 @@ TABLES: dict[str, tuple[str, ...]] = {
     "stress": ("sigma_x", "sigma_y", "border_width", "boundary", "far_field_shear_modulus",
                "stress_ramp_time", "settle_tolerance", "settle_max_time", "settle_remap"),
     "fluid": ("fluid_model", "p0", "injection_rate", "column_section", "fluid_density", "gravity",
-              "hole"),
+              "fluid_outline", "hole"),
     "leakoff": ("leakoff", "permeability", "viscosity", "reservoir_pressure", "leakoff_spacing",
                 "leakoff_every", "pore_storage", "pore_time_step", "well_wall"),
     "run": ("dt", "force_dt", "neighbor_skin", "t_end", "stop_at_equilibrium",

@@ -20,6 +20,18 @@ use crate::model::{Beams, Bodies, Topology};
 /// The loop structure (which half-edges follow which) depends only on the wet flags and on
 /// which polygons are present, so it is rebuilt only when a side gets wet; a step in which
 /// nothing broke costs time proportional to the boundary length (the geometry of the loops).
+/// Which vertices of the wet sides make the measured outline of the fluid (docs/MODEL.md §9).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum FluidOutline {
+    /// Each wet side's start vertex, joined to the next side's start: the end is skipped.
+    #[default]
+    SideStarts,
+    /// Both ends of every wet side (the end only where it is not the next side's start): the
+    /// faces as they are, joined by the short jumps between neighbours' corners, so the area
+    /// does not depend on the walk's orientation (mirror-symmetric).
+    WholeSides,
+}
+
 #[derive(Clone, Debug, Default)]
 pub struct FluidRegion {
     /// Per half-edge (twins agree).
@@ -37,6 +49,8 @@ pub struct FluidRegion {
     pub perimeter: f64,
     /// Walks that did not come back to their start (broken topology; 0 in a valid model).
     pub open_loops: usize,
+    /// The vertices that make the outline (set from the parameters).
+    pub outline: FluidOutline,
     /// Per tessellation vertex: an end of a wet side.
     wet_vertex: Vec<bool>,
     /// Wet half-edges of present polygons, ascending.
@@ -45,10 +59,11 @@ pub struct FluidRegion {
 
 impl FluidRegion {
     /// Removes polygon `hole` (the caller deactivates it) and wets its sides.
-    pub fn start(topology: &Topology, bodies: &Bodies, hole: usize) -> FluidRegion {
+    pub fn start(topology: &Topology, bodies: &Bodies, hole: usize, outline: FluidOutline) -> FluidRegion {
         let mut region = FluidRegion {
             wet: vec![false; topology.owner.len()],
             hole: Some(hole),
+            outline,
             wet_vertex: vec![false; topology.vertex_on_border.len()],
             ..FluidRegion::default()
         };
@@ -74,7 +89,7 @@ impl FluidRegion {
     /// Reads what [`FluidRegion::write_checkpoint`] wrote, for these polygons. Before t = 0
     /// (settling, or no fluid) the region is empty: no hole, nothing wet; after it the hole is a
     /// polygon no longer present and every half-edge has a flag.
-    pub(crate) fn read_checkpoint(r: &mut Reader, topology: &Topology, bodies: &Bodies) -> Result<FluidRegion> {
+    pub(crate) fn read_checkpoint(r: &mut Reader, topology: &Topology, bodies: &Bodies, outline: FluidOutline) -> Result<FluidRegion> {
         let wet = r.bools()?;
         let hole = r.u64()?;
         let initial_area = r.f64()?;
@@ -89,11 +104,12 @@ impl FluidRegion {
             return Err(corrupt("fluid region does not match the polygons"));
         }
         if hole == u64::MAX {
-            return Ok(FluidRegion::default());
+            return Ok(FluidRegion { outline, ..FluidRegion::default() });
         }
         let mut region = FluidRegion {
             wet: vec![false; n_half],
             hole: Some(hole as usize),
+            outline,
             wet_vertex: vec![false; topology.vertex_on_border.len()],
             ..FluidRegion::default()
         };
@@ -213,7 +229,22 @@ impl FluidRegion {
     pub fn loop_points(&self, topology: &Topology, bodies: &Bodies) -> Vec<Vec<Vec2>> {
         self.loops
             .iter()
-            .map(|walk| walk.iter().map(|&h| half_edge_start(topology, bodies, h)).collect())
+            .map(|walk| match self.outline {
+                FluidOutline::SideStarts => walk.iter().map(|&h| half_edge_start(topology, bodies, h)).collect(),
+                FluidOutline::WholeSides => {
+                    let mut points = Vec::with_capacity(2 * walk.len());
+                    for (k, &h) in walk.iter().enumerate() {
+                        let next_start = half_edge_start(topology, bodies, walk[(k + 1) % walk.len()]);
+                        let end = half_edge_end(topology, bodies, h);
+                        points.push(half_edge_start(topology, bodies, h));
+                        // A shared corner (the same polygon's next side) is one point, not two.
+                        if end != next_start {
+                            points.push(end);
+                        }
+                    }
+                    points
+                }
+            })
             .collect()
     }
 

@@ -16,7 +16,7 @@ use crate::geometry::voronoi::Tessellation;
 pub use beams::{Beams, BreakMode};
 pub use bodies::Bodies;
 pub use borders::Borders;
-pub use params::{BondRestState, Boundary, ChordRule, ContactLaw, FluidModel, Loading, Params, ThresholdDistribution, WellWall};
+pub use params::{BondRestState, Boundary, ChordRule, ContactLaw, FluidModel, FluidOutline, Loading, Params, ThresholdDistribution, WellWall};
 pub use topology::Topology;
 pub use spec::{param_spec, Domain, ParamSpec, PARAM_SPEC};
 pub use values::Value;

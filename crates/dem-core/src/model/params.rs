@@ -65,6 +65,25 @@ impl ContactLaw {
 }
 
 pub use crate::geometry::clip::ChordRule;
+pub use crate::fluid::region::FluidOutline;
+
+impl FluidOutline {
+    /// The outline named by the config key `fluid_outline`.
+    pub fn parse(name: &str) -> Result<Self> {
+        match name {
+            "side_starts" => Ok(FluidOutline::SideStarts),
+            "whole_sides" => Ok(FluidOutline::WholeSides),
+            other => Err(DemError::param("fluid_outline", format!("must be side_starts or whole_sides; got {other:?}"))),
+        }
+    }
+    /// The config name of the outline (what [`FluidOutline::parse`] reads).
+    pub fn name(self) -> &'static str {
+        match self {
+            FluidOutline::SideStarts => "side_starts",
+            FluidOutline::WholeSides => "whole_sides",
+        }
+    }
+}
 
 impl ChordRule {
     /// The rule named by the config key `contact_chord`.
@@ -255,6 +274,8 @@ pub struct Params {
     pub contact_law: ContactLaw,
     /// The chord of an overlap whose boundaries cross more than twice (docs/MODEL.md §4).
     pub contact_chord: ChordRule,
+    /// The vertices of the wet sides that make the fluid's measured outline (docs/MODEL.md §9).
+    pub fluid_outline: FluidOutline,
     /// Coulomb friction coefficient mu of the polygon contacts (docs/MODEL.md §13): 0 is
     /// frictionless, the paper.
     pub contact_friction: f64,
@@ -377,6 +398,7 @@ impl Default for Params {
             granular_modulus: 69e9,
             contact_law: ContactLaw::EnergyConserving,
             contact_chord: ChordRule::FarthestPair,
+            fluid_outline: FluidOutline::SideStarts,
             contact_friction: 0.0,
             contact_shear_ratio: 0.5,
             damping: 1.622e5,

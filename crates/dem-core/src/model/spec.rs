@@ -110,6 +110,10 @@ pub const PARAM_SPEC: &[ParamSpec] = &[
     spec!(column_section, "m^2", POSITIVE, "Pipe cross-section S of Eqs. (9) and (14)"),
     spec!(fluid_density, "kg/m^3", POSITIVE, "Fracturing fluid density rho_f"),
     spec!(gravity, "m/s^2", NON_NEGATIVE, "Gravity g"),
+    spec!(fluid_outline, "-", Domain::Choice(&["side_starts", "whole_sides"]),
+        "Vertices of the wet sides that outline the fluid area A: side_starts (each side's start, joined to \
+         the next side's start) or whole_sides (both ends of every side: independent of the walk's \
+         orientation; docs/MODEL.md §9)"),
     spec!(hole, "m", Domain::Point, optional, "Point (x, y) nearest to which the polygon removed at t = 0 lies; none = domain centre"),
     // leak-off
     spec!(leakoff, "-", Domain::Flag, "Solve the Darcy leak-off, Eqs. (11)-(13)"),

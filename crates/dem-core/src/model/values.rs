@@ -1,7 +1,7 @@
 //! Parameters by name: the one table that maps config names to [`Params`] fields, used by the
 //! Python bindings (dict -> Params) and by checkpoints (Params -> text -> Params).
 
-use super::params::{BondRestState, Boundary, ChordRule, ContactLaw, FluidModel, Loading, Params, ThresholdDistribution, WellWall};
+use super::params::{BondRestState, Boundary, ChordRule, ContactLaw, FluidModel, FluidOutline, Loading, Params, ThresholdDistribution, WellWall};
 use crate::codec::{corrupt, Reader, Writer};
 use crate::error::{DemError, Result};
 
@@ -77,7 +77,8 @@ impl Params {
             ("fluid_model", Value::Str(s)) => self.fluid_model = FluidModel::parse(s)?,
             ("contact_law", Value::Str(s)) => self.contact_law = ContactLaw::parse(s)?,
             ("contact_chord", Value::Str(s)) => self.contact_chord = ChordRule::parse(s)?,
-            ("contact_law" | "contact_chord", v) => return Err(DemError::param(name, format!("must be a string, got {v:?}"))),
+            ("fluid_outline", Value::Str(s)) => self.fluid_outline = FluidOutline::parse(s)?,
+            ("contact_law" | "contact_chord" | "fluid_outline", v) => return Err(DemError::param(name, format!("must be a string, got {v:?}"))),
             ("fluid_model", v) => return Err(DemError::param(name, format!("must be a string, got {v:?}"))),
             ("hole", Value::Null) => self.hole = None,
             ("hole", Value::Point(p)) => self.hole = Some(*p),
@@ -109,6 +110,7 @@ impl Params {
         out.push(("well_wall", Value::Str(self.well_wall.name().to_string())));
         out.push(("contact_law", Value::Str(self.contact_law.name().to_string())));
         out.push(("contact_chord", Value::Str(self.contact_chord.name().to_string())));
+        out.push(("fluid_outline", Value::Str(self.fluid_outline.name().to_string())));
         out.push(("fluid_model", Value::Str(self.fluid_model.name().to_string())));
         out.push(("hole", self.hole.map_or(Value::Null, Value::Point)));
         out.push(("neighbor_skin", self.neighbor_skin.map_or(Value::Null, Value::Float)));

@@ -133,7 +133,7 @@ fn restore_sections(file: &mut Reader) -> Result<Simulation> {
     })?;
     versioned_section(file, Borders::SECTION, Borders::SECTION_VERSION, |r, v| m.borders.read_state(r, v))?;
     sim.region = section(file, FluidRegion::SECTION, FluidRegion::SECTION_VERSION, |r| {
-        FluidRegion::read_checkpoint(r, &m.topology, &m.bodies)
+        FluidRegion::read_checkpoint(r, &m.topology, &m.bodies, m.params.fluid_outline)
     })?;
     let (n_beams, dt) = (m.beams.len(), m.params.dt);
     let grid_nodes = sim.leakoff_grid_nodes();
@@ -168,7 +168,7 @@ fn restore_flat(r: &mut Reader, with_clock: bool) -> Result<Simulation> {
     m.bodies.read_state(r, m.tessellation.domain)?;
     m.beams.read_state(r)?;
     m.borders.read_state(r, 1)?;
-    sim.region = FluidRegion::read_checkpoint(r, &m.topology, &m.bodies)?;
+    sim.region = FluidRegion::read_checkpoint(r, &m.topology, &m.bodies, m.params.fluid_outline)?;
     sim.state.read_main(r, m.beams.len())?;
     let skin = r.f64()?;
     if with_clock {

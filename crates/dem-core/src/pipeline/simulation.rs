@@ -604,7 +604,7 @@ impl Simulation {
                 m.beams.removed[b] = true;
             }
         }
-        self.region = FluidRegion::start(&m.topology, &m.bodies, hole);
+        self.region = FluidRegion::start(&m.topology, &m.bodies, hole, m.params.fluid_outline);
         // Beams broken while settling (or cut before t = 0) that touch the hole take the fluid now.
         self.region.spread(&m.topology, &m.bodies, &m.beams);
         self.region.walk(&m.topology, &m.bodies);
