@@ -65,6 +65,7 @@ impl Simulation {
             s.write_clock(w);
             s.write_pore_pressure(w);
             s.write_cement(w);
+            s.write_equilibrium_criticality(w);
         });
         w.section(NEIGHBORS_SECTION, 1, |w| w.f64(self.neighbors.skin));
         w.section(ContactHistory::SECTION, ContactHistory::SECTION_VERSION, |w| self.contacts.write_checkpoint(w));
@@ -145,6 +146,9 @@ fn restore_sections(file: &mut Reader) -> Result<Simulation> {
         }
         if version >= 3 {
             sim.state.read_cement(r)?;
+        }
+        if version >= 4 {
+            sim.state.read_equilibrium_criticality(r)?;
         }
         Ok(())
     })?;

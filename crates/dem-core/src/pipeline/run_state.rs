@@ -2,7 +2,7 @@
 //! its checkpoint section.
 
 use super::loading::FluidClock;
-use super::stop_rules::StopReason;
+use super::stop_rules::{EquilibriumSample, StopReason};
 use crate::codec::{corrupt, Reader, Writer};
 use crate::error::Result;
 use crate::geometry::Vec2;
@@ -47,8 +47,8 @@ pub struct RunState {
     pub events: Vec<BreakEvent>,
     /// Forces do not match the positions (after an assignment or the start of the fluid).
     pub forces_stale: bool,
-    /// Equilibrium samples (t, p, n_broken), oldest first.
-    pub equilibrium_samples: Vec<(f64, f64, usize)>,
+    /// Equilibrium samples, oldest first.
+    pub equilibrium_samples: Vec<EquilibriumSample>,
     /// Loops the leak-off grid was last rasterized from (kept so a restore is exact).
     pub leakoff_loops: Vec<Vec<Vec2>>,
     /// Transient leak-off (`pore_storage > 0`): pore pressure above `p_res` at every leak-off
@@ -88,8 +88,9 @@ fn stop_reason_from(code: u64) -> Result<Option<StopReason>> {
 /// (version 2) the transient pore pressure (`write_pore_pressure`).
 impl RunState {
     pub(crate) const SECTION: &'static [u8; 8] = b"runstate";
-    /// 3: the step the bonds formed at while settling (`write_cement`).
-    pub(crate) const SECTION_VERSION: u64 = 3;
+    /// 3: the step the bonds formed at while settling (`write_cement`); 4: the equilibrium
+    /// samples' criticalities (`write_equilibrium_criticality`).
+    pub(crate) const SECTION_VERSION: u64 = 4;
 
     pub(crate) fn write_main(&self, w: &mut Writer) {
         w.u64(self.step);
@@ -113,10 +114,10 @@ impl RunState {
             w.f64(e.energy);
         }
         w.u64(self.equilibrium_samples.len() as u64);
-        for &(t, p, n) in &self.equilibrium_samples {
-            w.f64(t);
-            w.f64(p);
-            w.u64(n as u64);
+        for k in &self.equilibrium_samples {
+            w.f64(k.time);
+            w.f64(k.pressure);
+            w.u64(k.n_broken as u64);
         }
         w.u64(self.leakoff_loops.len() as u64);
         self.leakoff_loops.iter().for_each(|l| w.vec2s(l));
@@ -153,7 +154,18 @@ impl RunState {
                 })
             })
             .collect::<Result<_>>()?;
-        self.equilibrium_samples = (0..r.len()?).map(|_| Ok((r.f64()?, r.f64()?, r.u64()? as usize))).collect::<Result<_>>()?;
+        // The criticalities follow in `write_equilibrium_criticality` (version 4); until read they
+        // are unknown, and an unknown sample never counts as steady.
+        self.equilibrium_samples = (0..r.len()?)
+            .map(|_| {
+                Ok(EquilibriumSample {
+                    time: r.f64()?,
+                    pressure: r.f64()?,
+                    n_broken: r.u64()? as usize,
+                    criticality: f64::INFINITY,
+                })
+            })
+            .collect::<Result<_>>()?;
         self.leakoff_loops = (0..r.len()?).map(|_| r.vec2s()).collect::<Result<_>>()?;
         Ok(())
     }
@@ -207,6 +219,26 @@ impl RunState {
         self.cement_steps = (steps != u64::MAX).then_some(steps);
         if self.cement_steps.is_some_and(|s| s > self.settle_steps) {
             return Err(corrupt("bonds formed after the end of settling"));
+        }
+        Ok(())
+    }
+
+    pub(crate) fn write_equilibrium_criticality(&self, w: &mut Writer) {
+        w.u64(self.equilibrium_samples.len() as u64);
+        self.equilibrium_samples.iter().for_each(|k| w.f64(k.criticality));
+    }
+
+    /// Reads what [`RunState::write_equilibrium_criticality`] wrote: one value per sample.
+    pub(crate) fn read_equilibrium_criticality(&mut self, r: &mut Reader) -> Result<()> {
+        let n = r.len()?;
+        if n != self.equilibrium_samples.len() {
+            return Err(corrupt(format!("{n} criticalities for {} equilibrium samples", self.equilibrium_samples.len())));
+        }
+        for k in self.equilibrium_samples.iter_mut() {
+            k.criticality = r.f64()?;
+            if k.criticality.is_nan() {
+                return Err(corrupt("equilibrium sample criticality is NaN"));
+            }
         }
         Ok(())
     }

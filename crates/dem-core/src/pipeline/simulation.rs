@@ -630,7 +630,9 @@ impl Simulation {
             pressure: self.state.pressure,
             n_broken: self.model.beams.n_broken(),
         };
-        if let Some(r) = stop_rules::check(&self.model.params, &inputs, &mut self.state.equilibrium_samples) {
+        let (beams, params) = (&self.model.beams, &self.model.params);
+        let criticality = || crate::physics::breaking::criticality(beams, params);
+        if let Some(r) = stop_rules::check(params, &inputs, &mut self.state.equilibrium_samples, criticality) {
             self.state.stop_reason = Some(r);
             self.state.phase = Phase::Stopped;
         }

@@ -145,14 +145,42 @@ fn a_version_1_run_state_without_pore_pressure_still_restores() {
     let sim = stressed(true);
     let mut parts = sections(&sim.checkpoint());
     let run = parts.iter_mut().find(|(t, _, _)| t == RunState::SECTION).unwrap();
-    // Version 3 appended the cement step (none: u64::MAX), version 2 before it the pending pore
-    // ticks and the (here empty) pore field: three u64.
-    let tail = &run.2[run.2.len() - 24..];
-    assert_eq!((&tail[..8], &tail[8..16], &tail[16..]), (&[0u8; 8][..], &[0u8; 8][..], &[0xffu8; 8][..]));
-    run.2.truncate(run.2.len() - 24);
+    // Version 4 appended the equilibrium samples' criticalities (none while settling: a count
+    // of 0), version 3 before it the cement step (none: u64::MAX), version 2 before that the
+    // pending pore ticks and the (here empty) pore field: four u64.
+    let tail = &run.2[run.2.len() - 32..];
+    assert_eq!(
+        (&tail[..8], &tail[8..16], &tail[16..24], &tail[24..]),
+        (&[0u8; 8][..], &[0u8; 8][..], &[0xffu8; 8][..], &[0u8; 8][..])
+    );
+    run.2.truncate(run.2.len() - 32);
     run.1 = 1;
     let back = Simulation::restore(&assemble(&parts)).expect("version 1 restores");
     assert_eq!(back.checkpoint(), sim.checkpoint());
+}
+
+#[test]
+fn a_version_3_run_state_restores_its_equilibrium_samples_as_unknown() {
+    let mut sim = stressed(true);
+    sim.model.params.stop_at_equilibrium = true;
+    sim.model.params.equilibrium_window = 0.01;
+    while sim.state.phase == Phase::Settling {
+        sim.step(50).unwrap();
+    }
+    sim.step(40).unwrap();
+    let n = sim.state.equilibrium_samples.len();
+    assert!(n > 0, "no equilibrium samples");
+    let mut parts = sections(&sim.checkpoint());
+    let run = parts.iter_mut().find(|(t, _, _)| t == RunState::SECTION).unwrap();
+    run.2.truncate(run.2.len() - 8 * (n + 1));
+    run.1 = 3;
+    let back = Simulation::restore(&assemble(&parts)).expect("version 3 restores");
+    let (old, new) = (&back.state.equilibrium_samples, &sim.state.equilibrium_samples);
+    assert_eq!(old.len(), n);
+    for (a, b) in old.iter().zip(new) {
+        assert_eq!((a.time, a.pressure, a.n_broken), (b.time, b.pressure, b.n_broken));
+        assert_eq!(a.criticality, f64::INFINITY);
+    }
 }
 
 #[test]
