@@ -89,7 +89,7 @@ fn stop_reason_from(code: u64) -> Result<Option<StopReason>> {
 impl RunState {
     pub(crate) const SECTION: &'static [u8; 8] = b"runstate";
     /// 3: the step the bonds formed at while settling (`write_cement`); 4: the equilibrium
-    /// samples' steps and criticalities (`write_equilibrium_criticality`).
+    /// samples' criticalities (`write_equilibrium_criticality`).
     pub(crate) const SECTION_VERSION: u64 = 4;
 
     pub(crate) fn write_main(&self, w: &mut Writer) {
@@ -154,15 +154,14 @@ impl RunState {
                 })
             })
             .collect::<Result<_>>()?;
-        // The steps and criticalities follow in `write_equilibrium_criticality` (version 4); until
-        // read they are unknown, and an unknown sample never counts as steady.
+        // The criticalities follow in `write_equilibrium_criticality` (version 4); until read they
+        // are unknown, and an unknown sample never counts as steady.
         self.equilibrium_samples = (0..r.len()?)
             .map(|_| {
                 Ok(EquilibriumSample {
                     time: r.f64()?,
                     pressure: r.f64()?,
                     n_broken: r.u64()? as usize,
-                    steps: 0,
                     criticality: f64::INFINITY,
                 })
             })
@@ -226,24 +225,16 @@ impl RunState {
 
     pub(crate) fn write_equilibrium_criticality(&self, w: &mut Writer) {
         w.u64(self.equilibrium_samples.len() as u64);
-        for k in &self.equilibrium_samples {
-            w.u64(k.steps);
-            w.f64(k.criticality);
-        }
+        self.equilibrium_samples.iter().for_each(|k| w.f64(k.criticality));
     }
 
-    /// Reads what [`RunState::write_equilibrium_criticality`] wrote: steps and criticality per
-    /// sample.
+    /// Reads what [`RunState::write_equilibrium_criticality`] wrote: one value per sample.
     pub(crate) fn read_equilibrium_criticality(&mut self, r: &mut Reader) -> Result<()> {
         let n = r.len()?;
         if n != self.equilibrium_samples.len() {
             return Err(corrupt(format!("{n} criticalities for {} equilibrium samples", self.equilibrium_samples.len())));
         }
         for k in self.equilibrium_samples.iter_mut() {
-            k.steps = r.u64()?;
-            if k.steps > self.step {
-                return Err(corrupt("equilibrium sample taken after the current step"));
-            }
             k.criticality = r.f64()?;
             if k.criticality.is_nan() {
                 return Err(corrupt("equilibrium sample criticality is NaN"));

@@ -627,7 +627,6 @@ impl Simulation {
             breakthrough: self.region.breakthrough,
             fracture_volume: self.state.fracture_volume,
             time: self.state.time,
-            steps: self.state.step,
             pressure: self.state.pressure,
             n_broken: self.model.beams.n_broken(),
         };

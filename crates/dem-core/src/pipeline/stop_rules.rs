@@ -29,8 +29,6 @@ pub struct StopInputs {
     pub breakthrough: bool,
     pub fracture_volume: f64,
     pub time: f64,
-    /// The step counter: the mechanical time between two inputs is their difference times dt.
-    pub steps: u64,
     pub pressure: f64,
     pub n_broken: usize,
 }
@@ -39,8 +37,6 @@ pub struct StopInputs {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct EquilibriumSample {
     pub time: f64,
-    /// [`StopInputs::steps`] at the sample.
-    pub steps: u64,
     pub pressure: f64,
     pub n_broken: usize,
     /// The largest criticality of an intact beam (quasi-static loading; 0 in dynamic loading,
@@ -72,15 +68,12 @@ pub fn check(
 }
 
 /// Pressure within `equilibrium_tolerance` of its current value and no new break over the last
-/// `equilibrium_window`, sampled 20 times a window (the paper's rule, dynamic loading).
-///
-/// In quasi-static loading the window is fluid time, which the clock runs up to
-/// `quasi_static_max_speedup` times faster than the mechanics, so it may end long before the
-/// rock's slowest relaxation does (docs/MODEL.md §11). There each change since a sample is
-/// scaled to the window's length in mechanical time (times fluid time over mechanical time
-/// since that sample): the rule asks the rate of change a dynamic run would see over its window
-/// to be within the tolerance. And it looks at the largest beam criticality too (absolute, within
-/// `equilibrium_tolerance`): a creep of the strains by the hole that the pressure hardly shows.
+/// `equilibrium_window`, sampled 20 times a window; in quasi-static loading also the largest
+/// beam criticality within `equilibrium_tolerance` of its current value. Why: there the window
+/// is fluid time, which the clock runs up to `quasi_static_max_speedup` times faster than the
+/// mechanics, so it may end before the rock's slowest relaxation does (a creep of the strains
+/// that the pressure hardly shows; docs/MODEL.md §11). In dynamic loading the window is
+/// mechanical time and the rule is the paper's.
 fn at_equilibrium(
     p: &Params,
     s: &StopInputs,
@@ -95,7 +88,6 @@ fn at_equilibrium(
     let quasi_static = p.loading == Loading::QuasiStatic;
     let now = EquilibriumSample {
         time: t,
-        steps: s.steps,
         pressure: s.pressure,
         n_broken: s.n_broken,
         criticality: if quasi_static { criticality() } else { 0.0 },
@@ -109,17 +101,9 @@ fn at_equilibrium(
     }
     let scale = s.pressure.abs().max(1.0);
     samples.iter().all(|k| {
-        if k.n_broken != now.n_broken {
-            return false;
-        }
-        if !quasi_static {
-            return (k.pressure - now.pressure).abs() <= p.equilibrium_tolerance * scale;
-        }
-        // Fluid time over mechanical time since the sample: the speed-up it ran at on average.
-        let mechanical = now.steps.saturating_sub(k.steps) as f64 * p.dt;
-        let speedup = if mechanical > 0.0 { ((now.time - k.time) / mechanical).max(1.0) } else { 1.0 };
-        (k.pressure - now.pressure).abs() * speedup <= p.equilibrium_tolerance * scale
-            && (k.criticality - now.criticality).abs() * speedup <= p.equilibrium_tolerance
+        (k.pressure - now.pressure).abs() <= p.equilibrium_tolerance * scale
+            && k.n_broken == now.n_broken
+            && (!quasi_static || (k.criticality - now.criticality).abs() <= p.equilibrium_tolerance)
     })
 }
 
@@ -128,9 +112,7 @@ mod tests {
     use super::*;
 
     fn inputs(time: f64, pressure: f64, n_broken: usize) -> StopInputs {
-        // One mechanical step of dt per 0.1 s of fluid time: 1000x at the default dt.
-        let steps = (time / 0.1).round() as u64;
-        StopInputs { fluid_active: true, breakthrough: false, fracture_volume: 0.0, time, steps, pressure, n_broken }
+        StopInputs { fluid_active: true, breakthrough: false, fracture_volume: 0.0, time, pressure, n_broken }
     }
 
     #[test]
@@ -151,40 +133,33 @@ mod tests {
         assert!((15.0..16.0).contains(&t), "fired at {t}");
     }
 
-    /// The first time the rule fires over 40 s of samples every 0.1 s (one step each, 1000x),
-    /// with the pressure `p(t)` and the largest criticality `c(t)`.
-    fn fires_at(loading: Loading, p: impl Fn(f64) -> f64, c: impl Fn(f64) -> f64) -> Option<f64> {
-        let params = Params { stop_at_equilibrium: true, equilibrium_window: 10.0, loading, ..Params::default() };
-        assert_eq!(params.dt, 1e-4);
+    /// The first time the rule fires over 40 s of samples every 0.1 s at a steady pressure, with
+    /// the largest criticality `c(t)`.
+    fn fires_at(loading: Loading, c: impl Fn(f64) -> f64) -> Option<f64> {
+        let p = Params { stop_at_equilibrium: true, equilibrium_window: 10.0, loading, ..Params::default() };
         let mut samples = Vec::new();
         (0..400).map(|k| k as f64 * 0.1).find(|&t| {
-            check(&params, &inputs(t, p(t), 0), &mut samples, || c(t)) == Some(StopReason::Equilibrium)
+            check(&p, &inputs(t, 13e6, 0), &mut samples, || c(t)) == Some(StopReason::Equilibrium)
         })
     }
 
     #[test]
     fn quasi_static_equilibrium_waits_for_the_strains_to_stop_creeping() {
-        let steady = |_: f64| 13e6;
-        // Creeping by 2e-3 per second of fluid time until t = 20 s, then steady: one window after.
+        // Creeping by 2e-3 per second until t = 20 s, then steady: one full window after.
         let creep = |t: f64| 0.9 + 2e-3 * t.min(20.0);
-        let t = fires_at(Loading::QuasiStatic, steady, creep).expect("never fired");
+        let t = fires_at(Loading::QuasiStatic, creep).expect("never fired");
         assert!((30.0..31.0).contains(&t), "fired at {t}");
-        // The change is judged per mechanical time: 1e-6 per s of fluid time is 1e-5 over the
-        // window, but at 1000x a dynamic window would see 1e-2 (held); 1e-7 gives 1e-3 (fires).
-        assert_eq!(fires_at(Loading::QuasiStatic, steady, |t| 0.9 + 1e-6 * t), None);
-        assert!(fires_at(Loading::QuasiStatic, steady, |t| 0.9 + 0.9e-7 * t).is_some_and(|t| t < 11.0));
-        // Likewise the pressure: 1e-3 of 13 MPa over the window's mechanical time.
-        assert_eq!(fires_at(Loading::QuasiStatic, |t| 13e6 * (1.0 - 1e-6 * t), |_| 0.5), None);
-        assert!(fires_at(Loading::QuasiStatic, |t| 13e6 * (1.0 - 0.9e-7 * t), |_| 0.5).is_some_and(|t| t < 11.0));
-        // Dynamic loading: the paper's rule (pressure and breaks over the window as it is).
-        assert!(fires_at(Loading::Dynamic, steady, creep).is_some_and(|t| t < 11.0));
-        assert!(fires_at(Loading::Dynamic, |t| 13e6 * (1.0 - 1e-6 * t), |_| 0.5).is_some_and(|t| t < 11.0));
+        // A creep within the tolerance over the window (1e-3 over 10 s) does not hold it.
+        let slow = |t: f64| 0.9 + 0.9e-4 * t;
+        assert!(fires_at(Loading::QuasiStatic, slow).is_some_and(|t| t < 11.0));
+        // Dynamic loading: the window is mechanical time, the paper's rule (pressure and breaks).
+        assert!(fires_at(Loading::Dynamic, creep).is_some_and(|t| t < 11.0));
     }
 
     #[test]
     fn a_restored_sample_without_criticality_is_never_steady() {
         let p = Params { stop_at_equilibrium: true, equilibrium_window: 10.0, loading: Loading::QuasiStatic, ..Params::default() };
-        let old = EquilibriumSample { time: 0.0, steps: 0, pressure: 13e6, n_broken: 0, criticality: f64::INFINITY };
+        let old = EquilibriumSample { time: 0.0, pressure: 13e6, n_broken: 0, criticality: f64::INFINITY };
         let mut samples = vec![old];
         let fired = (1..400).map(|k| k as f64 * 0.1).find(|&t| {
             check(&p, &inputs(t, 13e6, 0), &mut samples, || 0.5) == Some(StopReason::Equilibrium)

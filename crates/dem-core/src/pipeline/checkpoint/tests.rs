@@ -172,14 +172,14 @@ fn a_version_3_run_state_restores_its_equilibrium_samples_as_unknown() {
     assert!(n > 0, "no equilibrium samples");
     let mut parts = sections(&sim.checkpoint());
     let run = parts.iter_mut().find(|(t, _, _)| t == RunState::SECTION).unwrap();
-    run.2.truncate(run.2.len() - 8 * (2 * n + 1));
+    run.2.truncate(run.2.len() - 8 * (n + 1));
     run.1 = 3;
     let back = Simulation::restore(&assemble(&parts)).expect("version 3 restores");
     let (old, new) = (&back.state.equilibrium_samples, &sim.state.equilibrium_samples);
     assert_eq!(old.len(), n);
     for (a, b) in old.iter().zip(new) {
         assert_eq!((a.time, a.pressure, a.n_broken), (b.time, b.pressure, b.n_broken));
-        assert_eq!((a.steps, a.criticality), (0, f64::INFINITY));
+        assert_eq!(a.criticality, f64::INFINITY);
     }
 }
 
