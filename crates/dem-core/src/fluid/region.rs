@@ -15,11 +15,6 @@ use crate::error::Result;
 use crate::geometry::Vec2;
 use crate::model::{Beams, Bodies, Topology};
 
-/// Which sides are wet, and the walk of the region's boundary.
-///
-/// The loop structure (which half-edges follow which) depends only on the wet flags and on
-/// which polygons are present, so it is rebuilt only when a side gets wet; a step in which
-/// nothing broke costs time proportional to the boundary length (the geometry of the loops).
 /// Which vertices of the wet sides make the measured outline of the fluid (docs/MODEL.md §9).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum FluidOutline {
@@ -32,6 +27,11 @@ pub enum FluidOutline {
     WholeSides,
 }
 
+/// Which sides are wet, and the walk of the region's boundary.
+///
+/// The loop structure (which half-edges follow which) depends only on the wet flags and on
+/// which polygons are present, so it is rebuilt only when a side gets wet; a step in which
+/// nothing broke costs time proportional to the boundary length (the geometry of the loops).
 #[derive(Clone, Debug, Default)]
 pub struct FluidRegion {
     /// Per half-edge (twins agree).
@@ -233,14 +233,19 @@ impl FluidRegion {
                 FluidOutline::SideStarts => walk.iter().map(|&h| half_edge_start(topology, bodies, h)).collect(),
                 FluidOutline::WholeSides => {
                     let mut points = Vec::with_capacity(2 * walk.len());
+                    let Some(&first) = walk.first() else { return points };
+                    let first_start = half_edge_start(topology, bodies, first);
+                    let mut start = first_start;
                     for (k, &h) in walk.iter().enumerate() {
-                        let next_start = half_edge_start(topology, bodies, walk[(k + 1) % walk.len()]);
+                        // Each start is taken once: it is this side's and the previous side's next.
+                        let next_start = walk.get(k + 1).map_or(first_start, |&n| half_edge_start(topology, bodies, n));
                         let end = half_edge_end(topology, bodies, h);
-                        points.push(half_edge_start(topology, bodies, h));
+                        points.push(start);
                         // A shared corner (the same polygon's next side) is one point, not two.
                         if end != next_start {
                             points.push(end);
                         }
+                        start = next_start;
                     }
                     points
                 }
