@@ -76,10 +76,10 @@ def _injection(loading: str) -> tuple[float, float, int, float, int]:
 def test_quasi_static_reproduces_the_dynamic_injection():
     """The quasi-static loading against the dynamic reference on the same rock and injection:
     breakdown time and peak pressure within 3 %, final fracture area and broken beams within
-    10 % (measured on this rock, fig11-cal's, with its tolerance 1e-3, the sealed well and the
-    steady leak-off: +0.09 %, +0.008 %, 44 vs 44 beams, +0.0005 %; at 1.2e-3 and 1.5e-3 the bursts
-    of this stiff rock broke 50, at the default 5e-3 more; at 12x12 and the paper's rate x 2,
-    docs/PERFORMANCE.md)."""
+    10 % (measured on this rock, fig11-cal's, with its tolerance 5e-4, the whole sides' outline,
+    the sealed well and the steady leak-off: +0.03 %, +0.0005 %, 44 vs 44 beams, +0.00003 %; at
+    8e-4 and 1e-3 the bursts of this stiff rock broke 50, at the default 5e-3 more; at 12x12 and
+    the paper's rate x 2, docs/PERFORMANCE.md)."""
     dyn = _injection("dynamic")
     qs = _injection("quasi_static")
     assert dyn[2] >= 5, "the reference must fracture"
@@ -87,9 +87,9 @@ def test_quasi_static_reproduces_the_dynamic_injection():
     assert qs[1] == pytest.approx(dyn[1], rel=0.03)
     assert qs[2] == pytest.approx(dyn[2], rel=0.10, abs=1)
     assert qs[3] == pytest.approx(dyn[3], rel=0.10)
-    # A ramp 50x the paper's leaves little quiet time: the gain in steps is small here (2.5x:
-    # 96,085 vs 240,000 steps); at the paper's rate x 2 it is far larger (12x12, docs/PERFORMANCE.md).
-    assert qs[4] < 0.6 * dyn[4]
+    # A ramp 50x the paper's leaves little quiet time: the gain in steps is small here (1.6x:
+    # 152,784 vs 240,000 steps); at the paper's rate x 2 it is far larger (12x12, docs/PERFORMANCE.md).
+    assert qs[4] < 0.75 * dyn[4]
 
 
 def test_injection_efficiency_is_the_stored_volume():

@@ -19,9 +19,12 @@ def _final(sim: hf.Simulation) -> tuple:
 
 
 def _config(**over) -> hf.Config:
+    # The landings do not depend on the clock's force tolerance: 1e-3 (fig11-cal's until the
+    # whole sides' outline, 5e-4 now) keeps the module's many runs at half the steps.
     return hf.scenario("fig11-cal").replace(nx=6, ny=6, injection_rate=0.0069 * 50, t_end=24.0,
                                             leakoff_spacing=2.0, quasi_static_sync_every=0.1,
-                                            record_every=0.1, **over)
+                                            quasi_static_force_tolerance=1e-3, record_every=0.1,
+                                            **over)
 
 
 @pytest.fixture(scope="module")
