@@ -33,17 +33,22 @@ FIXED_WINDOWS = {
 }
 
 
-def boundary(out: Path, n: int, seed: int) -> np.ndarray:
+def boundary(out: Path, n: int, seed: int) -> tuple[np.ndarray, int | None]:
+    """The final fluid boundary of one run and its broken beams (None: not recorded)."""
     path = out / f"boundary_{n}_{seed}.npy"
+    summary = path.with_suffix(".json")
     if not path.exists():
         cfg = hf.scenario("fig4-cal").replace(seed=seed, nx=n, ny=n, cell=CELL[n], dt=DT[n], vtk=False)
         start = time.time()
         sim = hf.Simulation(cfg)
         res = sim.run(snapshot_every=None, checkpoint_every=None)
         np.save(path, np.asarray(sim.fracture_boundary()).reshape(-1, 2))
-        print(json.dumps(dict(n=n, seed=seed, stop=res.stop_reason, broken=sim.n_broken,
-                              wall_s=round(time.time() - start))), flush=True)
-    return np.load(path)
+        line = json.dumps(dict(n=n, seed=seed, stop=res.stop_reason, broken=sim.n_broken,
+                               wall_s=round(time.time() - start)))
+        summary.write_text(line)
+        print(line, flush=True)
+    broken = json.loads(summary.read_text())["broken"] if summary.exists() else None
+    return np.load(path), broken
 
 
 def main() -> None:
@@ -57,8 +62,11 @@ def main() -> None:
     sides: dict = {}
     for n in args.sizes:
         for seed in args.seeds:
-            b = boundary(args.out, n, seed)
-            try:  # no fracture: the hole alone is too coarse to count (the sweep leaves it out too)
+            b, broken = boundary(args.out, n, seed)
+            if broken == 0:  # no fracture: the hole's outline is not Fig. 6's (the sweep leaves it out too)
+                print(f"# N = {n}, seed {seed}: no beam broke, left out", flush=True)
+                continue
+            try:  # the hole alone can be too coarse to count at all
                 own = analysis.box_counting_dimension(b, closed=True)
             except ValueError:
                 continue
