@@ -10,6 +10,7 @@ import sys
 import numpy as np
 
 import hydrofrac as hf
+from hydrofrac.geometry import polygon_area
 
 name = sys.argv[1]
 seeds = [int(s) for s in sys.argv[2:]] or list(range(1, 16))
@@ -21,7 +22,6 @@ for seed in seeds:
     # The bodies' positions are their centroids (the core's choice of the hole, MODEL §9).
     nearest = int(np.argmin(np.hypot(*(np.asarray(sim.positions)[:, :2] - centre).T)))
     hole = np.asarray(sim.polygon(nearest))
-    x, y = hole[:, 0], hole[:, 1]
-    area = 0.5 * abs(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
+    area = abs(polygon_area(hole))
     extent = hole.max(axis=0) - hole.min(axis=0)
     print(f"{seed}, {area:.2f}, {len(hole)}, {extent[0]:.2f}, {extent[1]:.2f}")
