@@ -427,8 +427,68 @@ pub fn overlap(a: &[Vec2], centroid_a: Vec2, b: &[Vec2], centroid_b: Vec2) -> Op
 }
 
 /// [`overlap`] with the chord taken by `rule` when the boundaries cross more than twice.
+///
+/// On an x86-64 CPU with AVX2, BMI and FMA (x86-64-v3, detected once at run time) the same code
+/// runs compiled for those instruction sets: VEX encodings, `tzcnt`, blends for the selects. The
+/// IEEE operations are the same (Rust never fuses a multiply and an add into an FMA by itself),
+/// so every result bit is the same on every CPU (test `v3_build_changes_no_bit`); docs/PERFORMANCE.md.
+#[inline]
 pub fn overlap_with(a: &[Vec2], centroid_a: Vec2, b: &[Vec2], centroid_b: Vec2, rule: ChordRule) -> Option<Overlap> {
+    #[cfg(target_arch = "x86_64")]
+    if v3::available() {
+        // SAFETY: the CPU has every feature `overlap_v3` is compiled for (checked just above).
+        return unsafe { v3::overlap_v3(a, centroid_a, b, centroid_b, rule) };
+    }
+    overlap_baseline(a, centroid_a, b, centroid_b, rule)
+}
+
+/// The clip compiled for baseline x86-64 (SSE2) or the target's default.
+#[inline(never)]
+fn overlap_baseline(a: &[Vec2], centroid_a: Vec2, b: &[Vec2], centroid_b: Vec2, rule: ChordRule) -> Option<Overlap> {
     clip_overlap(a, centroid_a, b, centroid_b, rule, true)
+}
+
+/// The clip compiled for x86-64-v3 (the same source, inlined into a function with those
+/// target features).
+#[cfg(target_arch = "x86_64")]
+mod v3 {
+    use super::{clip_overlap, ChordRule, Overlap, Vec2};
+    use std::sync::atomic::{AtomicU8, Ordering};
+
+    /// 0: not yet detected, 1: no, 2: yes.
+    static DETECTED: AtomicU8 = AtomicU8::new(0);
+
+    /// Whether this CPU runs the x86-64-v3 build (detected on the first call, then one load).
+    #[inline(always)]
+    pub(super) fn available() -> bool {
+        match DETECTED.load(Ordering::Relaxed) {
+            0 => {
+                let yes = std::env::var_os("HYDROFRAC_NO_V3").is_none()
+                    && is_x86_feature_detected!("avx2")
+                    && is_x86_feature_detected!("fma")
+                    && is_x86_feature_detected!("bmi1")
+                    && is_x86_feature_detected!("bmi2")
+                    && is_x86_feature_detected!("lzcnt")
+                    && is_x86_feature_detected!("popcnt");
+                DETECTED.store(if yes { 2 } else { 1 }, Ordering::Relaxed);
+                yes
+            }
+            state => state == 2,
+        }
+    }
+
+    /// # Safety
+    /// The CPU must support AVX2, FMA, BMI1, BMI2, LZCNT and POPCNT ([`available`]).
+    #[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
+    pub(super) unsafe fn overlap_v3(
+        a: &[Vec2],
+        centroid_a: Vec2,
+        b: &[Vec2],
+        centroid_b: Vec2,
+        rule: ChordRule,
+    ) -> Option<Overlap> {
+        clip_overlap(a, centroid_a, b, centroid_b, rule, true)
+    }
 }
 
 /// [`overlap`], with or without the sliver shortcut (the tests check that it changes no bit).
@@ -623,6 +683,7 @@ impl BoundaryOnB {
 /// towards b and its midpoint; with fewer than two crossings (containment, identical polygons)
 /// the normal along the line of centroids at the overlap's centroid. Shared with the
 /// reference clip so that both decide the chord the same way.
+#[inline(always)]
 pub(super) fn finish_overlap(
     o: Vec2,
     area: f64,

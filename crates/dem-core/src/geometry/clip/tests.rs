@@ -430,23 +430,10 @@ fn overlap_bits(o: &Option<Overlap>) -> Option<Vec<u64>> {
     })
 }
 
-/// The sliver shortcut gives the same bits as the passes round `b` with box tests, on
-/// neighbour slivers with ends cut by none, one or both of b's end sides (pushed, turned both
-/// ways, turned until the shared sides cross, one end sheared), exactly collinear sides
-/// (rectangles and lattice hexagons, touching and pushed), far from the origin, deep random
-/// pairs and the candidate pairs of a simulated rock.
-#[test]
-fn sliver_shortcut_changes_no_bit() {
-    SHORTCUT_CUTS.with(|c| c.set([0; 3]));
-    let mut compared = 0usize;
-    let mut same = |a: &[Vec2], b: &[Vec2], what: &dyn Fn() -> String| {
-        for (x, y) in [(a, b), (b, a)] {
-            let with = clip_overlap(x, c(x), y, c(y), ChordRule::FarthestPair, true);
-            let without = clip_overlap(x, c(x), y, c(y), ChordRule::FarthestPair, false);
-            assert_eq!(overlap_bits(&with), overlap_bits(&without), "{}: {with:?} vs {without:?}", what());
-            compared += 1;
-        }
-    };
+/// Calls `visit` on the pairs the bitwise tests compare: pushed and turned neighbours sharing a
+/// side (1e-15..1e-3 m deep, far from the origin too), rectangles side by side, lattice hexagons,
+/// deep random regular pairs, and every candidate pair of a 10x10 tectonic run.
+fn for_each_test_pair(mut visit: impl FnMut(&[Vec2], &[Vec2], &dyn Fn() -> String)) {
     let mut rng = crate::geometry::rng::SplitMix64::new(19);
     for trial in 0..20000 {
         let scale = [1.0, 1e3, 1e5][trial % 3];
@@ -464,24 +451,24 @@ fn sliver_shortcut_changes_no_bit() {
             let k = if trial % 2 == 0 { 0 } else { 3 };
             bp[k] -= n * (2.0 * d.abs());
         }
-        same(&a, &bp, &|| format!("neighbours {trial} d={d:e} turn={turn:e} at={at:?}"));
+        visit(&a, &bp, &|| format!("neighbours {trial} d={d:e} turn={turn:e} at={at:?}"));
         // Exactly collinear top and bottom sides: rectangles side by side.
         let h = 0.5 + rng.next_f64();
         let ra = rect(at.x, at.y, at.x + 1.0, at.y + h);
         let dy = [0.0, 1e-9 * (rng.next_f64() - 0.5), 0.1 * (rng.next_f64() - 0.5)][trial % 3];
         let rb = rect(at.x + 1.0 + d, at.y + dy, at.x + 2.0 + d, at.y + h + dy);
-        same(&ra, &rb, &|| format!("rectangles {trial} d={d:e} dy={dy:e}"));
+        visit(&ra, &rb, &|| format!("rectangles {trial} d={d:e} dy={dy:e}"));
         // Lattice hexagons sharing a side (collinear to rounding), touching or pushed.
         let r = 0.7;
         let ha = regular(6, r, at, 0.0);
         let dir = Vec2::new(0.5 * 3f64.sqrt(), 0.5);
         let hb = regular(6, r, at + dir * (3f64.sqrt() * r + [0.0, d][trial % 2]), 0.0);
-        same(&ha, &hb, &|| format!("hexagons {trial} d={d:e}"));
+        visit(&ha, &hb, &|| format!("hexagons {trial} d={d:e}"));
         // Deep random pairs.
         let pa = regular(4 + (rng.next_u64() % 9) as usize, 1.0, at, rng.next_f64());
         let off = Vec2::new(rng.next_f64() * 3.0 - 1.5, rng.next_f64() * 3.0 - 1.5);
         let pb = regular(4 + (rng.next_u64() % 9) as usize, 0.3 + rng.next_f64(), at + off, rng.next_f64());
-        same(&pa, &pb, &|| format!("regular {trial}"));
+        visit(&pa, &pb, &|| format!("regular {trial}"));
     }
     use crate::{Params, Simulation};
     let mut sim = Simulation::from_lattice(Params::tectonic_benchmark(), 10, 10, 4.8, 1.0, 3).unwrap();
@@ -489,12 +476,62 @@ fn sliver_shortcut_changes_no_bit() {
         sim.step(300).unwrap();
         let bodies = &sim.model.bodies;
         for &(i, j) in &sim.neighbors.pairs {
-            same(bodies.vertices(i), bodies.vertices(j), &|| format!("pair {i} {j}"));
+            visit(bodies.vertices(i), bodies.vertices(j), &|| format!("pair {i} {j}"));
         }
     }
+}
+
+/// The sliver shortcut gives the same bits as the passes round `b` with box tests, on
+/// neighbour slivers with ends cut by none, one or both of b's end sides (pushed, turned both
+/// ways, turned until the shared sides cross, one end sheared), exactly collinear sides
+/// (rectangles and lattice hexagons, touching and pushed), far from the origin, deep random
+/// pairs and the candidate pairs of a simulated rock.
+#[test]
+fn sliver_shortcut_changes_no_bit() {
+    SHORTCUT_CUTS.with(|c| c.set([0; 3]));
+    let mut compared = 0usize;
+    for_each_test_pair(|a, b, what| {
+        for (x, y) in [(a, b), (b, a)] {
+            let with = clip_overlap(x, c(x), y, c(y), ChordRule::FarthestPair, true);
+            let without = clip_overlap(x, c(x), y, c(y), ChordRule::FarthestPair, false);
+            assert_eq!(overlap_bits(&with), overlap_bits(&without), "{}: {with:?} vs {without:?}", what());
+            compared += 1;
+        }
+    });
     let cuts = SHORTCUT_CUTS.with(|c| c.get());
     println!("compared {compared}, shortcut with 0/1/2 cutting end passes: {cuts:?}");
     assert!(cuts.iter().all(|&k| k > 500), "shortcut paths not all exercised: {cuts:?}");
+}
+
+/// The x86-64-v3 build of the clip gives every bit of the baseline build, with both chord rules
+/// (a CPU without those features has nothing to compare and says so).
+#[test]
+#[cfg(target_arch = "x86_64")]
+fn v3_build_changes_no_bit() {
+    if !(is_x86_feature_detected!("avx2")
+        && is_x86_feature_detected!("fma")
+        && is_x86_feature_detected!("bmi1")
+        && is_x86_feature_detected!("bmi2")
+        && is_x86_feature_detected!("lzcnt")
+        && is_x86_feature_detected!("popcnt"))
+    {
+        println!("this CPU has no x86-64-v3: nothing to compare");
+        return;
+    }
+    let mut compared = 0usize;
+    for_each_test_pair(|a, b, what| {
+        for (x, y) in [(a, b), (b, a)] {
+            for rule in [ChordRule::FarthestPair, ChordRule::AreaGradient] {
+                let baseline = overlap_baseline(x, c(x), y, c(y), rule);
+                // SAFETY: the features were detected above.
+                let v3 = unsafe { v3::overlap_v3(x, c(x), y, c(y), rule) };
+                assert_eq!(overlap_bits(&baseline), overlap_bits(&v3), "{}: {baseline:?} vs {v3:?}", what());
+                compared += 1;
+            }
+        }
+    });
+    println!("compared {compared}");
+    assert!(compared > 300_000);
 }
 
 /// The compare-and-select box is the box of `f64::min` / `max` (finite input), and the local
