@@ -30,7 +30,9 @@
 //! fill), the edge labels are one bit mask, and the boxes are taken by compare and select (no
 //! NaN fix-up per vertex), with the local copies in the same sweep. The clip is bound by its
 //! instruction count, not by its chain of divisions (docs/PERFORMANCE.md): on x86-64 the signed
-//! distances of a pass are taken two vertices per SSE2 instruction (the same IEEE operations). The intersection is the
+//! distances of a pass are taken two vertices per SSE2 instruction (the same IEEE operations), and
+//! a CPU with AVX2, BMI and FMA runs a second build of the same source for those features
+//! ([`overlap_with`]; the same bits). The intersection is the
 //! same set as with the passes in `b`'s order (the plain clip, `reference`), but its vertices
 //! come out in another order and rounding: results agree with it to rounding level, not
 //! bitwise (bounded by tests).
