@@ -460,18 +460,23 @@ mod v3 {
     /// 0: not yet detected, 1: no, 2: yes.
     static DETECTED: AtomicU8 = AtomicU8::new(0);
 
-    /// Whether this CPU runs the x86-64-v3 build (detected on the first call, then one load).
+    /// Whether the CPU has every feature [`overlap_v3`] is compiled for.
+    pub(super) fn cpu_supports() -> bool {
+        is_x86_feature_detected!("avx2")
+            && is_x86_feature_detected!("fma")
+            && is_x86_feature_detected!("bmi1")
+            && is_x86_feature_detected!("bmi2")
+            && is_x86_feature_detected!("lzcnt")
+            && is_x86_feature_detected!("popcnt")
+    }
+
+    /// Whether this run uses the x86-64-v3 build: the CPU supports it and `HYDROFRAC_NO_V3` is
+    /// unset (detected on the first call, then one load).
     #[inline(always)]
     pub(super) fn available() -> bool {
         match DETECTED.load(Ordering::Relaxed) {
             0 => {
-                let yes = std::env::var_os("HYDROFRAC_NO_V3").is_none()
-                    && is_x86_feature_detected!("avx2")
-                    && is_x86_feature_detected!("fma")
-                    && is_x86_feature_detected!("bmi1")
-                    && is_x86_feature_detected!("bmi2")
-                    && is_x86_feature_detected!("lzcnt")
-                    && is_x86_feature_detected!("popcnt");
+                let yes = std::env::var_os("HYDROFRAC_NO_V3").is_none() && cpu_supports();
                 DETECTED.store(if yes { 2 } else { 1 }, Ordering::Relaxed);
                 yes
             }
@@ -480,7 +485,7 @@ mod v3 {
     }
 
     /// # Safety
-    /// The CPU must support AVX2, FMA, BMI1, BMI2, LZCNT and POPCNT ([`available`]).
+    /// The CPU must support AVX2, FMA, BMI1, BMI2, LZCNT and POPCNT ([`cpu_supports`]).
     #[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
     pub(super) unsafe fn overlap_v3(
         a: &[Vec2],

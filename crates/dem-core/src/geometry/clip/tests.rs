@@ -508,13 +508,7 @@ fn sliver_shortcut_changes_no_bit() {
 #[test]
 #[cfg(target_arch = "x86_64")]
 fn v3_build_changes_no_bit() {
-    if !(is_x86_feature_detected!("avx2")
-        && is_x86_feature_detected!("fma")
-        && is_x86_feature_detected!("bmi1")
-        && is_x86_feature_detected!("bmi2")
-        && is_x86_feature_detected!("lzcnt")
-        && is_x86_feature_detected!("popcnt"))
-    {
+    if !v3::cpu_supports() {
         println!("this CPU has no x86-64-v3: nothing to compare");
         return;
     }
