@@ -106,6 +106,8 @@ class FakeSimulation:
     lost_volume = property(lambda s: 0.0)
     q_lost = property(lambda s: 0.0)
     injected_volume = property(lambda s: 0.0)
+    breakdown = property(lambda s: None)
+    pump_start_time = property(lambda s: None)
     n_wet_sides = property(lambda s: 4)
 
     @property

@@ -205,3 +205,58 @@ def test_fig7_cal_arrests_inside_its_elastic_far_field():
     assert len(jumps) >= 5
     # In steps: measured 2.8x faster at the breaks (seed 1, records every 0.05 s).
     assert _drop_with_breaks_over_drop_without(res.history) > 2.0
+
+
+def _pumped_fig7(rate: float):
+    """fig7-cal at 12x12 from 34 MPa, which this rock keeps (tests/test_loading_sync.py), with
+    the column pump at `rate`."""
+    cfg = hf.scenario("fig7-cal").replace(nx=12, ny=12, seed=1, p0=34e6, column_pump_rate=rate)
+    sim = hf.Simulation(cfg)
+    res = sim.run(record_every=0.01, snapshot_every=None, checkpoint_every=None)
+    return cfg, sim, res
+
+
+def test_a_rock_that_keeps_p0_is_pumped_to_breakdown_and_then_fractures():
+    """docs/MODEL.md §9a: the rock comes to rest at 34 MPa with no break; the pump then raises the
+    column at rho_f g q / S until the fluid enters a break, below the 47 MPa that breaks this
+    rock at once; the shut-in column then drives the crack (the pressure falls as it grows). The
+    breakdown pressure is the rock's, not the pump's: halving the rate moves it by < 0.5 %."""
+    cfg, sim, res = _pumped_fig7(0.0069)
+    h = res.history
+    t0, (t_entry, p_entry) = sim.pump_start_time, sim.breakdown
+    assert t0 is not None and 0 < t0 < t_entry
+    assert (res.info["pump_start_time"], res.info["breakdown_time"], res.info["breakdown_pressure"]) == (t0, t_entry, p_entry)
+    before = h[h["t"] <= t0]
+    assert before["n_broken"].iloc[-1] == 0 and before["p"].iloc[-1] < cfg.p0
+    pumping = h[(h["t"] > t0) & (h["t"] < t_entry)]
+    k = cfg.fluid_density * cfg.gravity / cfg.column_section
+    law = cfg.p0 + k * (pumping["V_injected"] - pumping["V"])
+    assert np.allclose(pumping["p"], law, rtol=1e-9, atol=0)
+    assert np.allclose(pumping["V_injected"], cfg.column_pump_rate * (pumping["t"] - t0), rtol=1e-9)
+    # The column rises at rho_f g q / S less what the opening takes (~2 % here).
+    slope = np.polyfit(pumping["t"], pumping["p"], 1)[0]
+    assert 0.9 * k * cfg.column_pump_rate < slope < k * cfg.column_pump_rate
+    assert cfg.p0 < p_entry < 47e6
+    after = h[h["t"] > t_entry]
+    assert np.allclose(after["V_injected"], cfg.column_pump_rate * (t_entry - t0), rtol=1e-12, atol=0)
+    assert sim.n_broken >= 10 and sim.pressure < 0.8 * p_entry
+    _, slow, _ = _pumped_fig7(0.0069 / 2)
+    assert slow.pump_start_time == t0
+    assert slow.breakdown[1] == pytest.approx(p_entry, rel=5e-3)
+
+
+def test_a_rock_that_p0_breaks_is_never_pumped_and_runs_bitwise_as_without_the_pump():
+    """The pump starts only at an equilibrium reached before the breakdown (the fracture holding as much as the hole): from
+    47 MPa this rock breaks at once, so the pumped run is the unpumped one to the bit."""
+    runs = []
+    for rate in (0.0, 0.0069):
+        cfg = hf.scenario("fig7-cal").replace(nx=12, ny=12, seed=1, column_pump_rate=rate)
+        sim = hf.Simulation(cfg)
+        res = sim.run(record_every=0.05, snapshot_every=None, checkpoint_every=None)
+        runs.append((sim, res))
+    (plain, plain_res), (pumped, pumped_res) = runs
+    assert pumped.pump_start_time is None and pumped.injected_volume == 0.0
+    assert pumped.breakdown == plain.breakdown and 46e6 < plain.breakdown[1] <= 47e6
+    assert pumped.step_count == plain.step_count and pumped.n_broken == plain.n_broken
+    assert np.array_equal(pumped.positions, plain.positions)
+    assert plain_res.history["p"].equals(pumped_res.history["p"])

@@ -108,6 +108,7 @@ BAD_TOML = {
     "bool as int": ("leakoff = 1\n", r"^leakoff: .*bool"),
     "hole wrong length": ("hole = [1.0]\n", r"^hole\[1\]: "),
     "negative t_end": ("t_end = -1.0\n", r"^t_end: .*greater than 0"),
+    "negative pump rate": ("[fluid]\ncolumn_pump_rate = -0.01\n", r"^column_pump_rate: .*greater than or equal to 0"),
 }
 
 
@@ -215,3 +216,15 @@ def test_the_core_names_a_bad_parameter_in_field(field, value):
         _core.Simulation(params)
     assert err.value.field == field and str(err.value).startswith(f"{field}:")
     assert "\n" not in str(err.value)
+
+
+def test_column_pump_rate_is_refused_for_a_law_it_cannot_pump():
+    """The pump raises the column of Eq. (9) only: with any other pressure law it is an error
+    naming the field and the law, not silently ignored."""
+    import hydrofrac as hf
+
+    for law in ("injection", "constant", "none"):
+        cfg = Config(nx=6, ny=6, fluid_model=law, column_pump_rate=0.0069)
+        with pytest.raises(ConfigError, match=rf"^column_pump_rate: pumps the column law only: must be 0 with fluid_model = {law}"):
+            hf.Simulation(cfg)
+    hf.Simulation(Config(nx=6, ny=6, fluid_model="column", column_pump_rate=0.0069))

@@ -1,6 +1,7 @@
 """How far a rock that keeps the column's pressure is from fracturing (Figs. 8-9).
 
 Runs a scenario to its stop (the clock landing every 0.1 s) and prints one JSON line: the stop,
+the column pump's start and the breakdown (docs/MODEL.md §9a), the area A and h A,
 the pressure, the broken beams, the fluid fracture's x/y extent and, over the intact beams, the largest criticality of Eq. (4)
 (tensile strain, shear strain or end rotation over its threshold; 1 breaks), its mode, the
 distance of that beam from the hole's centre and the angle of its shared side to x; the same
@@ -68,6 +69,13 @@ print(
             stop=res.stop_reason,
             p_MPa=round(sim.pressure / 1e6, 3),
             broken=int(sim.n_broken),
+            pump_start_s=sim.pump_start_time,
+            breakdown=None if sim.breakdown is None else dict(
+                t_s=round(sim.breakdown[0], 3), p_MPa=round(sim.breakdown[1] / 1e6, 3)),
+            pumped_m3=round(sim.injected_volume, 3),
+            area_m2=round(sim.fracture_area, 2),
+            A0_m2=round(core.initial_fracture_area, 2),
+            hA_m3=round(cfg.thickness * sim.fracture_area, 2),
             x_over_y=analysis.anisotropy(res, source="fluid") if sim.n_broken else None,
             largest=describe(intact),
             largest_in_ring=describe(intact & in_ring),

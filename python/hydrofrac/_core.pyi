@@ -102,7 +102,14 @@ class Simulation:
     def q_lost(self) -> float:
         """Current leak-off rate dV_lost/dt (m^3/s)."""
     @property
-    def injected_volume(self) -> float: ...
+    def injected_volume(self) -> float:
+        """q t (injection), the volume pumped into the column (column law), else 0 (m^3)."""
+    @property
+    def breakdown(self) -> Optional[tuple[float, float]]:
+        """The breakdown: (time, pressure) at which the fracture first held as much as the hole, V >= h A0."""
+    @property
+    def pump_start_time(self) -> Optional[float]:
+        """Fluid time the column pump started (column_pump_rate > 0), None if it never did."""
     @property
     def n_wet_sides(self) -> int: ...
     @property

@@ -116,6 +116,7 @@ class Config(BaseModel):
     fluid_model: Literal["none", "constant", "column", "injection"] = _core("fluid_model")
     p0: float = _core("p0")
     injection_rate: float = _core("injection_rate")
+    column_pump_rate: float = _core("column_pump_rate")
     column_section: float = _core("column_section")
     fluid_density: float = _core("fluid_density")
     gravity: float = _core("gravity")
@@ -217,7 +218,7 @@ TABLES: dict[str, tuple[str, ...]] = {
              "threshold_weibull_modulus", "threshold_seed", "bond_rest_state"),
     "stress": ("sigma_x", "sigma_y", "border_width", "boundary", "far_field_shear_modulus",
                "stress_ramp_time", "settle_tolerance", "settle_max_time", "settle_remap"),
-    "fluid": ("fluid_model", "p0", "injection_rate", "column_section", "fluid_density", "gravity",
+    "fluid": ("fluid_model", "p0", "injection_rate", "column_pump_rate", "column_section", "fluid_density", "gravity",
               "fluid_outline", "hole"),
     "leakoff": ("leakoff", "permeability", "viscosity", "reservoir_pressure", "leakoff_spacing",
                 "leakoff_every", "pore_storage", "pore_time_step", "well_wall"),

@@ -196,7 +196,12 @@ class Simulation:
     fracture_volume = _prop("fracture_volume", "Fracture volume V = h (A - A0) (m^3).")
     lost_volume = _prop("lost_volume", "Fluid volume lost to the rock by leak-off V_lost (m^3).")
     q_lost = _prop("q_lost", "Current leak-off rate dV_lost/dt (m^3/s).")
-    injected_volume = _prop("injected_volume", "Injected volume q t (m^3).")
+    injected_volume = _prop("injected_volume", "Injected volume (m^3): q t for the injection law, what the "
+                            "pump put into the column for the column law (column_pump_rate), else 0.")
+    breakdown = _prop("breakdown", "The breakdown: (time s, pressure Pa) at which the fracture first held "
+                      "as much fluid as the hole, V >= h A0; None before.")
+    pump_start_time = _prop("pump_start_time", "Fluid time (s) at which the column pump started: the rock came to "
+                            "rest at p0 before the breakdown (column_pump_rate > 0); None if it did not.")
     n_wet_sides = _prop("n_wet_sides", "Number of wet polygon sides.")
 
     @property
@@ -331,6 +336,11 @@ class Simulation:
         info = {"t": float(self._sim.time), "steps": int(self._sim.step_count),
                 "n_broken": int(self._sim.n_broken), "wall_time": round(self._state.wall_time, 3),
                 "phase": self._sim.phase, "hydrofrac_version": __version__}
+        breakdown = self._sim.breakdown
+        if breakdown is not None:  # docs/MODEL.md §9a
+            info["breakdown_time"], info["breakdown_pressure"] = breakdown
+        if self._sim.pump_start_time is not None:
+            info["pump_start_time"] = self._sim.pump_start_time
         return Result(config=self.config, history=history, events=self.events(),
                       snapshots=list(self._state.snapshots), stop_reason=self._sim.stop_reason,
                       info=info)

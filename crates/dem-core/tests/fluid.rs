@@ -179,6 +179,89 @@ fn a_crack_cut_before_t0_takes_the_fluid_when_it_starts() {
 fn column_law_counts_the_lost_volume_when_leakoff_is_on() {
     let p = Params { leakoff: true, ..column(20e6) };
     let k = p.fluid_density * p.gravity / p.column_section;
-    let got = dem_core::fluid::pressure::pressure(&p, 1.0, 0.5, 0.25);
+    let got = dem_core::fluid::pressure::pressure(&p, 1.0, 0.5, 0.25, 0.0);
     assert!((got - (20e6 - k * 0.75)).abs() < 1e-6 * 20e6);
+}
+
+/// A column whose p0 this rock keeps, stopped at equilibrium (a short window: the test's rock
+/// settles in hundredths of a second), with the column pump at `rate`.
+fn pumped_column(rate: f64) -> Params {
+    Params {
+        stop_at_equilibrium: true,
+        equilibrium_window: 0.02,
+        t_end: 3.0,
+        column_pump_rate: rate,
+        ..column(10e6)
+    }
+}
+
+/// Runs to the stop in chunks; calls `each` after every chunk.
+fn run_to_stop(sim: &mut Simulation, mut each: impl FnMut(&Simulation)) {
+    while sim.state.phase != Phase::Stopped {
+        sim.step(50).unwrap();
+        each(sim);
+    }
+}
+
+#[test]
+fn the_column_pump_starts_at_rest_raises_the_column_at_rho_g_q_over_s_and_shuts_in_at_the_breakdown() {
+    let rate = 20.0;
+    let params = pumped_column(rate);
+    let k = params.fluid_density * params.gravity / params.column_section;
+    // Unpumped, this rock keeps p0 = 10 MPa: the equilibrium rule stops it with no beam broken.
+    let mut still = sim(pumped_column(0.0), lattice(12, 12, 4.8, 9));
+    run_to_stop(&mut still, |_| {});
+    assert_eq!(still.state.stop_reason, Some(StopReason::Equilibrium));
+    assert_eq!(still.model.beams.n_broken(), 0);
+    assert!(still.state.pump_start.is_none() && still.state.breakdown.is_none());
+    assert_eq!(still.injected_volume(), 0.0);
+
+    let mut pumped = sim(params.clone(), lattice(12, 12, 4.8, 9));
+    let mut checked_pumping = 0;
+    run_to_stop(&mut pumped, |s| {
+        let st = &s.state;
+        let expected = match (st.pump_start, st.breakdown) {
+            (None, None) => params.p0 - k * st.fracture_volume,
+            (Some(t0), None) => {
+                checked_pumping += 1;
+                params.p0 + k * (rate * (st.time - t0) - st.fracture_volume)
+            }
+            (Some(t0), Some(e)) => params.p0 + k * (rate * (e.time - t0) - st.fracture_volume),
+            (None, Some(_)) => panic!("breakdown at p0: this rock was to keep it"),
+        };
+        if st.phase != Phase::Stopped || st.stop_reason != Some(StopReason::Breakthrough) {
+            assert!((st.pressure - expected.max(0.0)).abs() < 1e-9 * params.p0, "{} vs {expected}", st.pressure);
+        }
+    });
+    // The pump started where the unpumped run stopped: the same step, bit for bit up to there.
+    let (t0, entry) = (pumped.state.pump_start.unwrap(), pumped.state.breakdown.unwrap());
+    assert_eq!(t0.to_bits(), still.state.time.to_bits());
+    assert!(checked_pumping >= 5, "only {checked_pumping} chunks while pumping");
+    // It pumped until the breakdown (the fracture holding as much as the hole), at a pressure above
+    // p0; then the column was shut in: it holds q (t_breakdown - t0), whatever happened after.
+    assert!(entry.time > t0 && entry.pressure > 1.2 * params.p0, "{entry:?}");
+    assert!(pumped.model.beams.n_broken() > 0);
+    assert_eq!(pumped.injected_volume(), rate * (entry.time - t0));
+    assert_ne!(pumped.state.stop_reason, Some(StopReason::EndTime), "the shut-in column never came to a stop");
+}
+
+#[test]
+fn a_pumping_column_restored_from_its_checkpoint_continues_bitwise() {
+    let mut straight = sim(pumped_column(20.0), lattice(12, 12, 4.8, 9));
+    while straight.state.pump_start.is_none() {
+        straight.step(50).unwrap();
+        assert_ne!(straight.state.phase, Phase::Stopped, "stopped before the pump started");
+    }
+    straight.step(200).unwrap();
+    assert!(straight.state.pumping(), "the breakdown came within 200 steps of the pump's start");
+    let mut restored = Simulation::restore(&straight.checkpoint()).unwrap();
+    assert_eq!(restored.state.pump_start, straight.state.pump_start);
+    for _ in 0..40 {
+        straight.step(50).unwrap();
+        restored.step(50).unwrap();
+    }
+    assert_eq!(state_bits(&straight), state_bits(&restored));
+    assert_eq!(straight.state.pressure.to_bits(), restored.state.pressure.to_bits());
+    assert_eq!(straight.state.breakdown, restored.state.breakdown);
+    assert_eq!(straight.injected_volume().to_bits(), restored.injected_volume().to_bits());
 }

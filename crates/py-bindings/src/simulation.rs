@@ -364,6 +364,14 @@ impl PySimulation {
         self.sim.injected_volume()
     }
     #[getter]
+    fn breakdown(&self) -> Option<(f64, f64)> {
+        self.sim.state.breakdown.map(|e| (e.time, e.pressure))
+    }
+    #[getter]
+    fn pump_start_time(&self) -> Option<f64> {
+        self.sim.state.pump_start
+    }
+    #[getter]
     fn breakthrough(&self) -> bool {
         self.sim.region.breakthrough
     }

@@ -321,6 +321,10 @@ pub struct Params {
     pub p0: f64,
     /// Injection rate q (m^3/s).
     pub injection_rate: f64,
+    /// Column law: the rate (m^3/s) at which the column is pumped up from p0 when the rock
+    /// comes to rest without the fluid entering a break, until it does (docs/MODEL.md §9a).
+    /// 0 = never pumped: Eq. (9) as the paper writes it.
+    pub column_pump_rate: f64,
     /// Pipe cross-section S of Eqs. (9) and (14) (m^2).
     pub column_section: f64,
     /// Fracturing fluid density (kg/m^3).
@@ -421,6 +425,7 @@ impl Default for Params {
             fluid_model: FluidModel::None,
             p0: 47e6,
             injection_rate: 0.0069,
+            column_pump_rate: 0.0,
             column_section: 5.55e-3,
             fluid_density: 1000.0,
             gravity: 9.81,

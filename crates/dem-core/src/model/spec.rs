@@ -107,6 +107,9 @@ pub const PARAM_SPEC: &[ParamSpec] = &[
         "Pressure law: none, constant (p0), column Eq. (9), injection Eq. (14)"),
     spec!(p0, "Pa", NON_NEGATIVE, "Initial (column) or constant pressure p0"),
     spec!(injection_rate, "m^3/s", NON_NEGATIVE, "Injection rate q of Eq. (14)"),
+    spec!(column_pump_rate, "m^3/s", NON_NEGATIVE,
+        "Column law: rate at which the column is pumped up from p0 when the rock comes to rest before the fluid \
+         has broken down (the fracture holding as much fluid as the hole), until it does (then shut in); 0 = never (Eq. 9 as written; docs/MODEL.md §9a)"),
     spec!(column_section, "m^2", POSITIVE, "Pipe cross-section S of Eqs. (9) and (14)"),
     spec!(fluid_density, "kg/m^3", POSITIVE, "Fracturing fluid density rho_f"),
     spec!(gravity, "m/s^2", NON_NEGATIVE, "Gravity g"),
@@ -234,6 +237,12 @@ impl Params {
             return Err(DemError::param(
                 "quasi_static_sync_every",
                 format!("must be at least dt ({} s) in quasi-static loading, got {}", self.dt, self.quasi_static_sync_every),
+            ));
+        }
+        if self.column_pump_rate > 0.0 && self.fluid_model != super::FluidModel::Column {
+            return Err(DemError::param(
+                "column_pump_rate",
+                format!("pumps the column law only: must be 0 with fluid_model = {}, got {}", self.fluid_model.name(), self.column_pump_rate),
             ));
         }
         Ok(())

@@ -66,6 +66,7 @@ impl Simulation {
             s.write_pore_pressure(w);
             s.write_cement(w);
             s.write_equilibrium_criticality(w);
+            s.write_pump(w);
         });
         w.section(NEIGHBORS_SECTION, 1, |w| w.f64(self.neighbors.skin));
         w.section(ContactHistory::SECTION, ContactHistory::SECTION_VERSION, |w| self.contacts.write_checkpoint(w));
@@ -149,6 +150,13 @@ fn restore_sections(file: &mut Reader) -> Result<Simulation> {
         }
         if version >= 4 {
             sim.state.read_equilibrium_criticality(r)?;
+        }
+        // Before version 5 no run pumped its column; the breakdown is then unknown (None) and
+        // the peak pressure is taken as the current one.
+        if version >= 5 {
+            sim.state.read_pump(r)?;
+        } else {
+            sim.state.peak_pressure = sim.state.pressure;
         }
         Ok(())
     })?;

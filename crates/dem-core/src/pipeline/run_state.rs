@@ -59,6 +59,36 @@ pub struct RunState {
     /// Energies of the last force evaluation (J).
     pub beam_energy: f64,
     pub contact_energy: f64,
+    /// The breakdown: when the fracture first held as much fluid as the hole (V >= h A0) or the
+    /// fluid reached the domain's edge (docs/MODEL.md §9a), and the highest pressure until then;
+    /// None before.
+    pub breakdown: Option<Breakdown>,
+    /// Fluid time at which the column pump started (`column_pump_rate > 0`: the rock came to
+    /// rest before the breakdown; docs/MODEL.md §9a); None if it never did.
+    pub pump_start: Option<f64>,
+    /// Highest pressure since t = 0 (Pa; 0 before).
+    pub peak_pressure: f64,
+}
+
+/// The breakdown of a run: the fracture holding as much fluid as the hole.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Breakdown {
+    /// Fluid time (s) at the start of the step it came in.
+    pub time: f64,
+    /// The breakdown pressure (Pa): the highest the pressure stood before it.
+    pub pressure: f64,
+}
+
+impl RunState {
+    /// Volume pumped into the column so far (0 unless its pump started).
+    pub fn pumped_volume(&self, rate: f64) -> f64 {
+        crate::fluid::pressure::pumped_volume(rate, self.pump_start, self.breakdown.map(|e| e.time), self.time)
+    }
+
+    /// The column pump is running: started and no breakdown yet.
+    pub fn pumping(&self) -> bool {
+        self.pump_start.is_some() && self.breakdown.is_none()
+    }
 }
 
 impl Phase {
@@ -89,8 +119,9 @@ fn stop_reason_from(code: u64) -> Result<Option<StopReason>> {
 impl RunState {
     pub(crate) const SECTION: &'static [u8; 8] = b"runstate";
     /// 3: the step the bonds formed at while settling (`write_cement`); 4: the equilibrium
-    /// samples' criticalities (`write_equilibrium_criticality`).
-    pub(crate) const SECTION_VERSION: u64 = 4;
+    /// samples' criticalities (`write_equilibrium_criticality`); 5: the breakdown and
+    /// the column pump (`write_pump`).
+    pub(crate) const SECTION_VERSION: u64 = 5;
 
     pub(crate) fn write_main(&self, w: &mut Writer) {
         w.u64(self.step);
@@ -238,6 +269,43 @@ impl RunState {
             k.criticality = r.f64()?;
             if k.criticality.is_nan() {
                 return Err(corrupt("equilibrium sample criticality is NaN"));
+            }
+        }
+        Ok(())
+    }
+
+    pub(crate) fn write_pump(&self, w: &mut Writer) {
+        w.bool(self.breakdown.is_some());
+        let breakdown = self.breakdown.unwrap_or(Breakdown { time: 0.0, pressure: 0.0 });
+        w.f64(breakdown.time);
+        w.f64(breakdown.pressure);
+        w.bool(self.pump_start.is_some());
+        w.f64(self.pump_start.unwrap_or(0.0));
+        w.f64(self.peak_pressure);
+    }
+
+    /// Reads what [`RunState::write_pump`] wrote; neither time may lie after the fluid time,
+    /// and a pump cannot have started after the breakdown (it starts only before).
+    pub(crate) fn read_pump(&mut self, r: &mut Reader) -> Result<()> {
+        let has_breakdown = r.bool()?;
+        let breakdown = Breakdown { time: r.f64()?, pressure: r.f64()? };
+        let has_pump = r.bool()?;
+        let start = r.f64()?;
+        self.peak_pressure = r.f64()?;
+        self.breakdown = has_breakdown.then_some(breakdown);
+        self.pump_start = has_pump.then_some(start);
+        if !(self.peak_pressure >= self.pressure) {
+            return Err(corrupt("peak pressure below the pressure (or NaN)"));
+        }
+        let after_now = |t: f64| !(t >= 0.0 && t <= self.time);
+        if self.breakdown.is_some_and(|e| after_now(e.time) || !e.pressure.is_finite())
+            || self.pump_start.is_some_and(after_now)
+        {
+            return Err(corrupt("breakdown or pump start outside the fluid time"));
+        }
+        if let (Some(t0), Some(e)) = (self.pump_start, self.breakdown) {
+            if t0 > e.time {
+                return Err(corrupt("the column pump started after the breakdown"));
             }
         }
         Ok(())

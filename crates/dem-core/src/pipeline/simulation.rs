@@ -26,7 +26,7 @@ use super::forces::{EnergyKind, ForceStage, ForceStages, ForceWorld};
 use super::integrate;
 use super::loading::FluidClock;
 use super::neighbors::NeighborList;
-pub use super::run_state::{Phase, RunState};
+pub use super::run_state::{Breakdown, Phase, RunState};
 use super::stop_rules::{self, StopInputs};
 pub use super::stop_rules::StopReason;
 use super::timers::{Stage, StageTimers};
@@ -123,6 +123,9 @@ impl Simulation {
                 pore_pending_ticks: 0,
                 beam_energy: 0.0,
                 contact_energy: 0.0,
+                breakdown: None,
+                pump_start: None,
+                peak_pressure: 0.0,
             },
             region: FluidRegion::default(),
             neighbors: NeighborList::new(skin),
@@ -353,6 +356,12 @@ impl Simulation {
             )));
         }
         self.state.fracture_volume = m.params.thickness * (self.region.area - self.region.initial_area);
+        // The breakdown (docs/MODEL.md §9a): the fracture holds as much fluid as the hole, or
+        // the fluid has reached the domain's edge.
+        let broken_down = self.region.area >= 2.0 * self.region.initial_area || self.region.breakthrough;
+        if self.state.breakdown.is_none() && broken_down {
+            self.state.breakdown = Some(Breakdown { time: self.state.time, pressure: self.state.peak_pressure });
+        }
         Ok(spread)
     }
 
@@ -538,7 +547,9 @@ impl Simulation {
     fn update_pressure(&mut self) {
         if self.state.phase == Phase::Running && self.fluid_active() {
             let s = &self.state;
-            self.state.pressure = pressure(&self.model.params, s.time, s.fracture_volume, s.lost_volume);
+            let pumped = s.pumped_volume(self.model.params.column_pump_rate);
+            self.state.pressure = pressure(&self.model.params, s.time, s.fracture_volume, s.lost_volume, pumped);
+            self.state.peak_pressure = self.state.peak_pressure.max(self.state.pressure);
         }
     }
 
@@ -610,7 +621,8 @@ impl Simulation {
         self.region.walk(&m.topology, &m.bodies);
         self.region.initial_area = self.region.area;
         self.state.fracture_volume = 0.0;
-        self.state.pressure = pressure(&m.params, 0.0, 0.0, 0.0);
+        self.state.pressure = pressure(&m.params, 0.0, 0.0, 0.0, 0.0);
+        self.state.peak_pressure = self.state.pressure;
         self.seal_well()?;
         // The hole's neighbours lost their partner: rebuild the neighbour list.
         self.neighbors = NeighborList::new(self.neighbors.skin);
@@ -629,13 +641,32 @@ impl Simulation {
             time: self.state.time,
             pressure: self.state.pressure,
             n_broken: self.model.beams.n_broken(),
+            pumping: self.state.pumping(),
         };
         let (beams, params) = (&self.model.beams, &self.model.params);
         let criticality = || crate::physics::breaking::criticality(beams, params);
-        if let Some(r) = stop_rules::check(params, &inputs, &mut self.state.equilibrium_samples, criticality) {
-            self.state.stop_reason = Some(r);
-            self.state.phase = Phase::Stopped;
+        match stop_rules::check(params, &inputs, &mut self.state.equilibrium_samples, criticality) {
+            Some(StopReason::Equilibrium) if self.pump_may_start() => {
+                // The column's p0 did not break this rock: pump it up from here (docs/MODEL.md §9a).
+                self.state.pump_start = Some(self.state.time);
+                self.state.equilibrium_samples.clear();
+            }
+            Some(r) => {
+                self.state.stop_reason = Some(r);
+                self.state.phase = Phase::Stopped;
+            }
+            None => {}
         }
+    }
+
+    /// The rock came to rest under the column before the breakdown, and the
+    /// column has a pump that has not run yet.
+    fn pump_may_start(&self) -> bool {
+        let p = &self.model.params;
+        p.fluid_model == FluidModel::Column
+            && p.column_pump_rate > 0.0
+            && self.state.pump_start.is_none()
+            && self.state.breakdown.is_none()
     }
 
     /// Pre-cuts a crack along the segment `a`-`b`: removes (without logging a break) every
@@ -748,10 +779,12 @@ impl Simulation {
         self.leakoff.as_ref().map_or(0, |solver| solver.factorizations())
     }
 
-    /// Volume injected so far, q t (injection model only).
+    /// Volume injected so far: q t for the injection model, what the pump put into the column
+    /// for the column law (docs/MODEL.md §9a), 0 otherwise.
     pub fn injected_volume(&self) -> f64 {
         match self.model.params.fluid_model {
             FluidModel::Injection => self.model.params.injection_rate * self.state.time,
+            FluidModel::Column => self.state.pumped_volume(self.model.params.column_pump_rate),
             _ => 0.0,
         }
     }

@@ -31,6 +31,9 @@ pub struct StopInputs {
     pub time: f64,
     pub pressure: f64,
     pub n_broken: usize,
+    /// The column pump is running (docs/MODEL.md §9a): the pressure is being raised on purpose,
+    /// so the rock is not at an equilibrium of the fluid.
+    pub pumping: bool,
 }
 
 /// One sample of the equilibrium detector.
@@ -60,7 +63,7 @@ pub fn check(
         Some(StopReason::TargetVolume)
     } else if s.time >= params.t_end - 0.5 * params.dt {
         Some(StopReason::EndTime)
-    } else if params.stop_at_equilibrium && at_equilibrium(params, s, samples, criticality) {
+    } else if params.stop_at_equilibrium && !s.pumping && at_equilibrium(params, s, samples, criticality) {
         Some(StopReason::Equilibrium)
     } else {
         None
@@ -112,7 +115,7 @@ mod tests {
     use super::*;
 
     fn inputs(time: f64, pressure: f64, n_broken: usize) -> StopInputs {
-        StopInputs { fluid_active: true, breakthrough: false, fracture_volume: 0.0, time, pressure, n_broken }
+        StopInputs { fluid_active: true, breakthrough: false, fracture_volume: 0.0, time, pressure, n_broken, pumping: false }
     }
 
     #[test]

@@ -140,11 +140,62 @@ fn mean_stress_cements_between_two_settling_stages_and_a_checkpoint_between_them
     same_state(&sim, &back);
 }
 
+/// Bytes of the run state's version-5 tail (`write_pump`): two flags and four f64.
+const PUMP_BYTES: usize = 2 + 4 * 8;
+
+/// Removes the version-5 tail (breakdown, pump, peak pressure) of a run state that never
+/// pumped and has no breakdown.
+fn strip_pump(run: &mut Vec<u8>) {
+    let tail = &run[run.len() - PUMP_BYTES..];
+    assert!(tail[..PUMP_BYTES - 8].iter().all(|&b| b == 0), "the run pumped or broke down: {tail:?}");
+    run.truncate(run.len() - PUMP_BYTES);
+}
+
+#[test]
+fn a_version_4_run_state_restores_as_never_pumped() {
+    let mut sim = stressed(true);
+    while sim.state.phase == Phase::Settling {
+        sim.step(50).unwrap();
+    }
+    sim.step(40).unwrap();
+    let mut parts = sections(&sim.checkpoint());
+    let run = parts.iter_mut().find(|(t, _, _)| t == RunState::SECTION).unwrap();
+    strip_pump(&mut run.2);
+    run.1 = 4;
+    let back = Simulation::restore(&assemble(&parts)).expect("version 4 restores");
+    assert_eq!((back.state.pump_start, back.state.breakdown), (None, None));
+    // Version 4 kept no peak pressure: the current one stands for it.
+    assert!(sim.state.peak_pressure > sim.state.pressure);
+    assert_eq!(back.state.peak_pressure, sim.state.pressure);
+    sim.state.peak_pressure = sim.state.pressure;
+    assert_eq!(back.checkpoint(), sim.checkpoint());
+}
+
+#[test]
+fn a_pump_that_started_after_the_breakdown_is_refused() {
+    let mut sim = stressed(true);
+    while sim.state.phase == Phase::Settling {
+        sim.step(50).unwrap();
+    }
+    sim.step(40).unwrap();
+    let t = sim.state.time;
+    sim.state.breakdown = Some(crate::pipeline::simulation::Breakdown { time: 0.5 * t, pressure: 1e6 });
+    sim.state.pump_start = Some(0.25 * t);
+    Simulation::restore(&sim.checkpoint()).expect("a pump that started before the breakdown restores");
+    sim.state.pump_start = Some(0.75 * t);
+    let err = Simulation::restore(&sim.checkpoint()).err().expect("refused").to_string();
+    assert!(err.contains("pump started after the breakdown"), "{err}");
+    sim.state.pump_start = Some(2.0 * t + 1.0);
+    let err = Simulation::restore(&sim.checkpoint()).err().expect("refused").to_string();
+    assert!(err.contains("outside the fluid time"), "{err}");
+}
+
 #[test]
 fn a_version_1_run_state_without_pore_pressure_still_restores() {
     let sim = stressed(true);
     let mut parts = sections(&sim.checkpoint());
     let run = parts.iter_mut().find(|(t, _, _)| t == RunState::SECTION).unwrap();
+    strip_pump(&mut run.2);
     // Version 4 appended the equilibrium samples' criticalities (none while settling: a count
     // of 0), version 3 before it the cement step (none: u64::MAX), version 2 before that the
     // pending pore ticks and the (here empty) pore field: four u64.
@@ -172,6 +223,7 @@ fn a_version_3_run_state_restores_its_equilibrium_samples_as_unknown() {
     assert!(n > 0, "no equilibrium samples");
     let mut parts = sections(&sim.checkpoint());
     let run = parts.iter_mut().find(|(t, _, _)| t == RunState::SECTION).unwrap();
+    strip_pump(&mut run.2);
     run.2.truncate(run.2.len() - 8 * (n + 1));
     run.1 = 3;
     let back = Simulation::restore(&assemble(&parts)).expect("version 3 restores");
