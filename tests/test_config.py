@@ -219,12 +219,15 @@ def test_the_core_names_a_bad_parameter_in_field(field, value):
 
 
 def test_column_pump_rate_is_refused_for_a_law_it_cannot_pump():
-    """The pump raises the column of Eq. (9) only: with any other pressure law it is an error
-    naming the field and the law, not silently ignored."""
+    """The pump raises the column of Eq. (9) only, and starts when the equilibrium rule fires:
+    with any other pressure law, or without the rule, it is an error naming the field, not
+    silently ignored."""
     import hydrofrac as hf
 
     for law in ("injection", "constant", "none"):
         cfg = Config(nx=6, ny=6, fluid_model=law, column_pump_rate=0.0069)
         with pytest.raises(ConfigError, match=rf"^column_pump_rate: pumps the column law only: must be 0 with fluid_model = {law}"):
             hf.Simulation(cfg)
-    hf.Simulation(Config(nx=6, ny=6, fluid_model="column", column_pump_rate=0.0069))
+    with pytest.raises(ConfigError, match=r"^column_pump_rate: starts when the equilibrium rule fires: needs stop_at_equilibrium = true"):
+        hf.Simulation(Config(nx=6, ny=6, fluid_model="column", column_pump_rate=0.0069))
+    hf.Simulation(Config(nx=6, ny=6, fluid_model="column", column_pump_rate=0.0069, stop_at_equilibrium=True))

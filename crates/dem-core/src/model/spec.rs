@@ -245,6 +245,12 @@ impl Params {
                 format!("pumps the column law only: must be 0 with fluid_model = {}, got {}", self.fluid_model.name(), self.column_pump_rate),
             ));
         }
+        if self.column_pump_rate > 0.0 && !self.stop_at_equilibrium {
+            return Err(DemError::param(
+                "column_pump_rate",
+                format!("starts when the equilibrium rule fires: needs stop_at_equilibrium = true, got {}", self.column_pump_rate),
+            ));
+        }
         Ok(())
     }
 }
