@@ -207,6 +207,10 @@ def test_cli_run_quick_produces_loadable_files(real_core, tmp_path):
     # The first look the README promises: a fracture grows from the hole.
     assert len(res.events) >= 5 and res.history["n_broken"].iloc[-1] == len(res.events)
     assert res.history["area"].iloc[-1] > res.history["area"].iloc[0]
+    # The breakdown (docs/MODEL.md §9a) is reported and kept in the saved summary.
+    assert 0 < res.info["breakdown_time"] <= res.info["t"] and res.info["breakdown_pressure"] == 47e6
+    assert f"breakdown at t = {res.info['breakdown_time']:g} s, 47 MPa" in proc.stdout
+    assert "pumped" not in proc.stdout
 
 
 def test_sigint_leaves_a_loadable_checkpoint(real_core, tmp_path):
