@@ -210,6 +210,17 @@ def test_efficiency_rejects_runs_without_injection():
         analysis.efficiency(res)
 
 
+def test_efficiency_is_refused_for_a_pumped_column():
+    """A pumped column (docs/MODEL.md §9a) injects too, but Eq. (15) is the injection law's."""
+    history = pd.DataFrame({"t": [0.0, 1.0], "p": [1.0, 1.0], "V_injected": [0.0, 0.5], "V_lost": [0.0, 0.1]})
+    res = SimpleNamespace(history=history, config=SimpleNamespace(fluid_model="column"))
+    for f in (analysis.efficiency, analysis.efficiency_series):
+        with pytest.raises(ValueError, match="needs fluid_model = 'injection', this run has 'column'"):
+            f(res)
+    res.config.fluid_model = "injection"
+    assert analysis.efficiency(res) == pytest.approx(0.8)
+
+
 def test_stages_and_equilibrium_pressure():
     res = synthetic_injection_result()
     p_eq = analysis.equilibrium_pressure(res)

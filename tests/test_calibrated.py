@@ -218,17 +218,18 @@ def _pumped_fig7(rate: float):
 
 def test_a_rock_that_keeps_p0_is_pumped_to_breakdown_and_then_fractures():
     """docs/MODEL.md §9a: the rock comes to rest at 34 MPa with no break; the pump then raises the
-    column at rho_f g q / S until the fluid enters a break, below the 47 MPa that breaks this
-    rock at once; the shut-in column then drives the crack (the pressure falls as it grows). The
-    breakdown pressure is the rock's, not the pump's: halving the rate moves it by < 0.5 %."""
+    column at rho_f g q / S until the breakdown (the fracture holding as much as the hole, or the
+    fluid at the edge), at a pressure below the 47 MPa that breaks this rock at once; the shut-in
+    column then holds what was pumped. The breakdown pressure is the rock's, not the pump's:
+    halving the rate moves it by < 0.5 %."""
     cfg, sim, res = _pumped_fig7(0.0069)
     h = res.history
-    t0, (t_entry, p_entry) = sim.pump_start_time, sim.breakdown
-    assert t0 is not None and 0 < t0 < t_entry
-    assert (res.info["pump_start_time"], res.info["breakdown_time"], res.info["breakdown_pressure"]) == (t0, t_entry, p_entry)
+    t0, (t_breakdown, p_breakdown) = sim.pump_start_time, sim.breakdown
+    assert t0 is not None and 0 < t0 < t_breakdown
+    assert (res.info["pump_start_time"], res.info["breakdown_time"], res.info["breakdown_pressure"]) == (t0, t_breakdown, p_breakdown)
     before = h[h["t"] <= t0]
     assert before["n_broken"].iloc[-1] == 0 and before["p"].iloc[-1] < cfg.p0
-    pumping = h[(h["t"] > t0) & (h["t"] < t_entry)]
+    pumping = h[(h["t"] > t0) & (h["t"] < t_breakdown)]
     k = cfg.fluid_density * cfg.gravity / cfg.column_section
     law = cfg.p0 + k * (pumping["V_injected"] - pumping["V"])
     assert np.allclose(pumping["p"], law, rtol=1e-9, atol=0)
@@ -236,13 +237,13 @@ def test_a_rock_that_keeps_p0_is_pumped_to_breakdown_and_then_fractures():
     # The column rises at rho_f g q / S less what the opening takes (~2 % here).
     slope = np.polyfit(pumping["t"], pumping["p"], 1)[0]
     assert 0.9 * k * cfg.column_pump_rate < slope < k * cfg.column_pump_rate
-    assert cfg.p0 < p_entry < 47e6
-    after = h[h["t"] > t_entry]
-    assert np.allclose(after["V_injected"], cfg.column_pump_rate * (t_entry - t0), rtol=1e-12, atol=0)
-    assert sim.n_broken >= 10 and sim.pressure < 0.8 * p_entry
+    assert cfg.p0 < p_breakdown < 47e6
+    after = h[h["t"] > t_breakdown]
+    assert np.allclose(after["V_injected"], cfg.column_pump_rate * (t_breakdown - t0), rtol=1e-12, atol=0)
+    assert sim.n_broken >= 10 and sim.pressure < 0.8 * p_breakdown
     _, slow, _ = _pumped_fig7(0.0069 / 2)
     assert slow.pump_start_time == t0
-    assert slow.breakdown[1] == pytest.approx(p_entry, rel=5e-3)
+    assert slow.breakdown[1] == pytest.approx(p_breakdown, rel=5e-3)
 
 
 def test_a_rock_that_p0_breaks_is_never_pumped_and_runs_bitwise_as_without_the_pump():

@@ -267,11 +267,21 @@ def fluid_history(res) -> pd.DataFrame:
     return history.reset_index(drop=True)
 
 
+def _injection_only(res, what: str) -> None:
+    """Eq. (15) is the injection law's: a pumped column (docs/MODEL.md §9a) also injects, but
+    its column holds far more than it pumped, so the ratio would mean nothing."""
+    model = getattr(getattr(res, "config", None), "fluid_model", None)
+    if model is not None and model != "injection":
+        raise ValueError(f"{what}: Eq. (15) needs fluid_model = 'injection', this run has {model!r}")
+
+
 def efficiency_series(res) -> pd.Series:
     """Eq. (15) at every record: (V_injected - V_lost) / V_injected, indexed by t.
 
-    NaN where nothing has been injected yet.
+    NaN where nothing has been injected yet. Raises ValueError for a run whose fluid model is not
+    the injection law.
     """
+    _injection_only(res, "efficiency_series")
     history = fluid_history(res)
     injected = history["V_injected"].to_numpy(dtype=float)
     lost = history["V_lost"].to_numpy(dtype=float)
@@ -283,8 +293,10 @@ def efficiency_series(res) -> pd.Series:
 def efficiency(res) -> float:
     """Eq. (15), eta = (V_injected - V_lost) / V_injected, at the last record of the run.
 
-    Raises ValueError when no fluid was injected (not an injection run).
+    Raises ValueError for a run whose fluid model is not the injection law, or when no fluid was
+    injected.
     """
+    _injection_only(res, "efficiency")
     history = fluid_history(res)
     injected = float(history["V_injected"].iloc[-1])
     lost = float(history["V_lost"].iloc[-1])

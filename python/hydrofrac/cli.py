@@ -207,7 +207,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     print(f"hydrofrac: stopped at t = {sim.time:g} s ({result.stop_reason or 'end of run'}); "
           f"{sim.n_broken} broken beams; results in {out}")
     if sim.pump_start_time is not None:  # docs/MODEL.md §9a
-        print(f"hydrofrac: the rock rested at p0 before breaking down: column pumped from t = "
+        print(f"hydrofrac: the rock came to rest before breaking down: column pumped from t = "
               f"{sim.pump_start_time:g} s ({sim.injected_volume:.3g} m^3)")
     if sim.breakdown is not None:
         print(f"hydrofrac: breakdown at t = {sim.breakdown[0]:g} s, {sim.breakdown[1] / 1e6:.4g} MPa")

@@ -216,8 +216,10 @@ fn the_column_pump_starts_at_rest_raises_the_column_at_rho_g_q_over_s_and_shuts_
     assert!(still.state.pump_start.is_none() && still.state.breakdown.is_none());
     assert_eq!(still.injected_volume(), 0.0);
 
+    // The run goes on past the fluid reaching the edge, so that the shut-in column is seen too.
+    let params = Params { stop_at_breakthrough: false, ..params };
     let mut pumped = sim(params.clone(), lattice(12, 12, 4.8, 9));
-    let mut checked_pumping = 0;
+    let (mut checked_pumping, mut checked_shut) = (0, 0);
     run_to_stop(&mut pumped, |s| {
         let st = &s.state;
         let expected = match (st.pump_start, st.breakdown) {
@@ -226,23 +228,24 @@ fn the_column_pump_starts_at_rest_raises_the_column_at_rho_g_q_over_s_and_shuts_
                 checked_pumping += 1;
                 params.p0 + k * (rate * (st.time - t0) - st.fracture_volume)
             }
-            (Some(t0), Some(e)) => params.p0 + k * (rate * (e.time - t0) - st.fracture_volume),
+            (Some(t0), Some(e)) => {
+                checked_shut += 1;
+                params.p0 + k * (rate * (e.time - t0) - st.fracture_volume)
+            }
             (None, Some(_)) => panic!("breakdown at p0: this rock was to keep it"),
         };
-        if st.phase != Phase::Stopped || st.stop_reason != Some(StopReason::Breakthrough) {
-            assert!((st.pressure - expected.max(0.0)).abs() < 1e-9 * params.p0, "{} vs {expected}", st.pressure);
-        }
+        assert!((st.pressure - expected.max(0.0)).abs() < 1e-9 * params.p0, "{} vs {expected}", st.pressure);
     });
     // The pump started where the unpumped run stopped: the same step, bit for bit up to there.
     let (t0, entry) = (pumped.state.pump_start.unwrap(), pumped.state.breakdown.unwrap());
     assert_eq!(t0.to_bits(), still.state.time.to_bits());
     assert!(checked_pumping >= 5, "only {checked_pumping} chunks while pumping");
+    assert!(checked_shut >= 5, "only {checked_shut} chunks after the shut-in");
     // It pumped until the breakdown (the fracture holding as much as the hole), at a pressure above
     // p0; then the column was shut in: it holds q (t_breakdown - t0), whatever happened after.
     assert!(entry.time > t0 && entry.pressure > 1.2 * params.p0, "{entry:?}");
     assert!(pumped.model.beams.n_broken() > 0);
     assert_eq!(pumped.injected_volume(), rate * (entry.time - t0));
-    assert_ne!(pumped.state.stop_reason, Some(StopReason::EndTime), "the shut-in column never came to a stop");
 }
 
 #[test]

@@ -321,8 +321,8 @@ pub struct Params {
     pub p0: f64,
     /// Injection rate q (m^3/s).
     pub injection_rate: f64,
-    /// Column law: the rate (m^3/s) at which the column is pumped up from p0 when the rock
-    /// comes to rest without the fluid entering a break, until it does (docs/MODEL.md §9a).
+    /// Column law: the rate (m^3/s) at which the column is pumped up when the rock comes to rest
+    /// before its breakdown (V >= h A0, or breakthrough), until it (docs/MODEL.md §9a).
     /// 0 = never pumped: Eq. (9) as the paper writes it.
     pub column_pump_rate: f64,
     /// Pipe cross-section S of Eqs. (9) and (14) (m^2).

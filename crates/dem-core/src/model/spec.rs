@@ -108,8 +108,9 @@ pub const PARAM_SPEC: &[ParamSpec] = &[
     spec!(p0, "Pa", NON_NEGATIVE, "Initial (column) or constant pressure p0"),
     spec!(injection_rate, "m^3/s", NON_NEGATIVE, "Injection rate q of Eq. (14)"),
     spec!(column_pump_rate, "m^3/s", NON_NEGATIVE,
-        "Column law: rate at which the column is pumped up from p0 when the rock comes to rest before the fluid \
-         has broken down (the fracture holding as much fluid as the hole), until it does (then shut in); 0 = never (Eq. 9 as written; docs/MODEL.md §9a)"),
+        "Column law: rate at which the column is pumped up when the rock comes to rest before its breakdown (the \
+         fracture holding as much fluid as the hole, or the fluid at the domain's edge), until it (then shut in); \
+         needs stop_at_equilibrium; 0 = never (Eq. 9 as written; docs/MODEL.md §9a)"),
     spec!(column_section, "m^2", POSITIVE, "Pipe cross-section S of Eqs. (9) and (14)"),
     spec!(fluid_density, "kg/m^3", POSITIVE, "Fracturing fluid density rho_f"),
     spec!(gravity, "m/s^2", NON_NEGATIVE, "Gravity g"),
@@ -243,12 +244,6 @@ impl Params {
             return Err(DemError::param(
                 "column_pump_rate",
                 format!("pumps the column law only: must be 0 with fluid_model = {}, got {}", self.fluid_model.name(), self.column_pump_rate),
-            ));
-        }
-        if self.column_pump_rate > 0.0 && !self.stop_at_equilibrium {
-            return Err(DemError::param(
-                "column_pump_rate",
-                format!("starts when the equilibrium rule fires: needs stop_at_equilibrium = true, got {}", self.column_pump_rate),
             ));
         }
         Ok(())

@@ -151,12 +151,10 @@ fn restore_sections(file: &mut Reader) -> Result<Simulation> {
         if version >= 4 {
             sim.state.read_equilibrium_criticality(r)?;
         }
-        // Before version 5 no run pumped its column; the breakdown is then unknown (None) and
-        // the peak pressure is taken as the current one.
         if version >= 5 {
             sim.state.read_pump(r)?;
         } else {
-            sim.state.peak_pressure = sim.state.pressure;
+            assume_no_pump(&mut sim);
         }
         Ok(())
     })?;
@@ -189,7 +187,20 @@ fn restore_flat(r: &mut Reader, with_clock: bool) -> Result<Simulation> {
     } else {
         sim.state.derive_clock(m.params.dt);
     }
+    assume_no_pump(&mut sim);
     finish_restore(sim, skin)
+}
+
+/// A checkpoint from before the column pump (run-state version < 5): no run pumped and none
+/// kept its breakdown, so a run already past it has an unknown one; the peak pressure is at
+/// least the current one (and, once the fluid has started, p0 for the column, which starts there).
+fn assume_no_pump(sim: &mut Simulation) {
+    let p = &sim.model.params;
+    let started = sim.region.hole.is_some();
+    let column_p0 = if started && p.fluid_model == crate::model::FluidModel::Column { p.p0 } else { 0.0 };
+    sim.state.peak_pressure = sim.state.pressure.max(column_p0);
+    let r = &sim.region;
+    sim.state.breakdown_unknown = started && (r.area >= 2.0 * r.initial_area || r.breakthrough);
 }
 
 fn finish_restore(mut sim: Simulation, skin: f64) -> Result<Simulation> {

@@ -68,9 +68,13 @@ pub struct RunState {
     pub pump_start: Option<f64>,
     /// Highest pressure since t = 0 (Pa; 0 before).
     pub peak_pressure: f64,
+    /// Restored from a checkpoint that kept no breakdown (version < 5) past the breakdown: its
+    /// time and pressure are unknown, and none is recorded later.
+    pub breakdown_unknown: bool,
 }
 
-/// The breakdown of a run: the fracture holding as much fluid as the hole.
+/// The breakdown of a run: the fracture holding as much fluid as the hole, or the fluid at the
+/// domain's edge.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Breakdown {
     /// Fluid time (s) at the start of the step it came in.
@@ -275,6 +279,7 @@ impl RunState {
     }
 
     pub(crate) fn write_pump(&self, w: &mut Writer) {
+        w.bool(self.breakdown_unknown);
         w.bool(self.breakdown.is_some());
         let breakdown = self.breakdown.unwrap_or(Breakdown { time: 0.0, pressure: 0.0 });
         w.f64(breakdown.time);
@@ -287,6 +292,7 @@ impl RunState {
     /// Reads what [`RunState::write_pump`] wrote; neither time may lie after the fluid time,
     /// and a pump cannot have started after the breakdown (it starts only before).
     pub(crate) fn read_pump(&mut self, r: &mut Reader) -> Result<()> {
+        self.breakdown_unknown = r.bool()?;
         let has_breakdown = r.bool()?;
         let breakdown = Breakdown { time: r.f64()?, pressure: r.f64()? };
         let has_pump = r.bool()?;
@@ -298,10 +304,14 @@ impl RunState {
             return Err(corrupt("peak pressure below the pressure (or NaN)"));
         }
         let after_now = |t: f64| !(t >= 0.0 && t <= self.time);
-        if self.breakdown.is_some_and(|e| after_now(e.time) || !e.pressure.is_finite())
-            || self.pump_start.is_some_and(after_now)
-        {
-            return Err(corrupt("breakdown or pump start outside the fluid time"));
+        if self.breakdown.is_some_and(|e| after_now(e.time) || !e.pressure.is_finite()) {
+            return Err(corrupt("breakdown time outside the fluid time (or its pressure not finite)"));
+        }
+        if self.pump_start.is_some_and(after_now) {
+            return Err(corrupt("column pump start outside the fluid time"));
+        }
+        if self.breakdown_unknown && self.breakdown.is_some() {
+            return Err(corrupt("a breakdown both recorded and unknown"));
         }
         if let (Some(t0), Some(e)) = (self.pump_start, self.breakdown) {
             if t0 > e.time {

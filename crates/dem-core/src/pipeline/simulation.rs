@@ -73,6 +73,14 @@ impl Simulation {
     /// A simulation on the Voronoi tessellation of an `nx x ny` lattice.
     pub fn from_lattice(params: Params, nx: usize, ny: usize, cell: f64, jitter: f64, seed: u64) -> Result<Self> {
         params.validate()?;
+        // The pump starts when the equilibrium rule fires (docs/MODEL.md §9a). Checked here, not
+        // in `validate`: a running simulation may switch the rule off later (update_stop_rules).
+        if params.column_pump_rate > 0.0 && !params.stop_at_equilibrium {
+            return Err(DemError::param(
+                "column_pump_rate",
+                format!("starts when the equilibrium rule fires: needs stop_at_equilibrium = true, got {}", params.column_pump_rate),
+            ));
+        }
         let tess = voronoi::tessellate(nx, ny, cell, jitter, seed)?;
         Simulation::new(params, tess)
     }
@@ -128,6 +136,7 @@ impl Simulation {
                 breakdown: None,
                 pump_start: None,
                 peak_pressure: 0.0,
+                breakdown_unknown: false,
             },
             region: FluidRegion::default(),
             neighbors: NeighborList::new(skin),
@@ -361,7 +370,7 @@ impl Simulation {
         // The breakdown (docs/MODEL.md §9a): the fracture holds as much fluid as the hole, or
         // the fluid has reached the domain's edge.
         let broken_down = self.region.area >= 2.0 * self.region.initial_area || self.region.breakthrough;
-        if self.state.breakdown.is_none() && broken_down {
+        if self.state.breakdown.is_none() && !self.state.breakdown_unknown && broken_down {
             self.state.breakdown = Some(Breakdown { time: self.state.time, pressure: self.state.peak_pressure });
         }
         Ok(spread)

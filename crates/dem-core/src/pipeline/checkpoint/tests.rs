@@ -140,8 +140,8 @@ fn mean_stress_cements_between_two_settling_stages_and_a_checkpoint_between_them
     same_state(&sim, &back);
 }
 
-/// Bytes of the run state's version-5 tail (`write_pump`): two flags and four f64.
-const PUMP_BYTES: usize = 2 + 4 * 8;
+/// Bytes of the run state's version-5 tail (`write_pump`): three flags and four f64.
+const PUMP_BYTES: usize = 3 + 4 * 8;
 
 /// Removes the version-5 tail (breakdown, pump, peak pressure) of a run state that never
 /// pumped and has no breakdown.
@@ -164,11 +164,36 @@ fn a_version_4_run_state_restores_as_never_pumped() {
     run.1 = 4;
     let back = Simulation::restore(&assemble(&parts)).expect("version 4 restores");
     assert_eq!((back.state.pump_start, back.state.breakdown), (None, None));
-    // Version 4 kept no peak pressure: the current one stands for it.
+    // Version 4 kept no peak pressure: a column's is its p0, where it starts.
     assert!(sim.state.peak_pressure > sim.state.pressure);
-    assert_eq!(back.state.peak_pressure, sim.state.pressure);
-    sim.state.peak_pressure = sim.state.pressure;
+    assert_eq!(back.state.peak_pressure, sim.model.params.p0);
+    assert!(!back.state.breakdown_unknown);
     assert_eq!(back.checkpoint(), sim.checkpoint());
+}
+
+#[test]
+fn a_version_4_run_past_its_breakdown_restores_it_as_unknown_and_records_none() {
+    let mut sim = stressed(true);
+    while sim.state.phase == Phase::Settling {
+        sim.step(50).unwrap();
+    }
+    // A cut from the hole to beyond the domain's edge: the fluid reaches the edge (breakthrough)
+    // when the next step walks it, which records the breakdown.
+    let hole = sim.region.hole.unwrap();
+    let centre = sim.model.bodies.position[hole];
+    assert!(sim.cut(centre, centre + crate::geometry::Vec2::new(100.0, 0.3)) > 0);
+    let mut parts = sections(&sim.checkpoint());
+    let run = parts.iter_mut().find(|(t, _, _)| t == RunState::SECTION).unwrap();
+    strip_pump(&mut run.2);
+    run.1 = 4;
+    let mut back = Simulation::restore(&assemble(&parts)).expect("version 4 restores");
+    sim.step(1).unwrap();
+    back.step(1).unwrap();
+    assert!(sim.region.breakthrough && back.region.breakthrough);
+    assert!(sim.state.breakdown.is_some(), "the version-5 run records its breakdown");
+    assert!(back.state.breakdown_unknown && back.state.breakdown.is_none(), "{:?}", back.state.breakdown);
+    let again = Simulation::restore(&back.checkpoint()).unwrap();
+    assert!(again.state.breakdown_unknown && again.state.breakdown.is_none());
 }
 
 #[test]
