@@ -112,7 +112,8 @@ def test_the_quasi_static_equilibrium_waits_for_the_creep_to_end():
     more steps after the stop break nothing and move the criticality by less than the tolerance
     (measured 3e-4; with pressure and breaks alone the rule stopped 6,300 steps earlier, 7.3e-3
     below the relaxed value)."""
-    cfg = hf.scenario("fig8b-cal").replace(nx=16, ny=16, seed=1, p0=95e6, vtk=False)
+    # The rule itself, so the column is not pumped when it fires (docs/MODEL.md §9a).
+    cfg = hf.scenario("fig8b-cal").replace(nx=16, ny=16, seed=1, p0=95e6, vtk=False, column_pump_rate=0.0)
     sim = hf.Simulation(cfg)
     res = sim.run(snapshot_every=None, checkpoint_every=None)
     assert res.stop_reason == "equilibrium"

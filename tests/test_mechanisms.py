@@ -123,7 +123,7 @@ def test_settled_bonds_survive_a_checkpoint():
 def _settle(n: int, **over) -> tuple[np.ndarray, np.ndarray, hf.Simulation]:
     """The bond-free packing of fig8c-cal's rock (frictional unless `over` says otherwise) settled under its border elements, no fluid:
     (centre offsets of the polygons as built, their displacements, the simulation)."""
-    cfg = hf.scenario("fig8c-cal").replace(nx=n, ny=n, fluid_model="none", t_end=0.01, **over)
+    cfg = hf.scenario("fig8c-cal").replace(nx=n, ny=n, fluid_model="none", column_pump_rate=0.0, t_end=0.01, **over)
     sim = hf.Simulation(cfg)
     built = np.asarray(sim.positions)[:, :2].copy()
     while sim.phase == "settling":

@@ -243,7 +243,11 @@ impl Params {
         if self.column_pump_rate > 0.0 && self.fluid_model != super::FluidModel::Column {
             return Err(DemError::param(
                 "column_pump_rate",
-                format!("pumps the column law only: must be 0 with fluid_model = {}, got {}", self.fluid_model.name(), self.column_pump_rate),
+                format!(
+                    "pumps the column law only: must be 0 with fluid_model = {}, got {} (set column_pump_rate = 0)",
+                    self.fluid_model.name(),
+                    self.column_pump_rate
+                ),
             ));
         }
         Ok(())

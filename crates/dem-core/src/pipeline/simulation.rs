@@ -78,7 +78,10 @@ impl Simulation {
         if params.column_pump_rate > 0.0 && !params.stop_at_equilibrium {
             return Err(DemError::param(
                 "column_pump_rate",
-                format!("starts when the equilibrium rule fires: needs stop_at_equilibrium = true, got {}", params.column_pump_rate),
+                format!(
+                    "starts when the equilibrium rule fires: needs stop_at_equilibrium = true, got {} (or set column_pump_rate = 0)",
+                    params.column_pump_rate
+                ),
             ));
         }
         let tess = voronoi::tessellate(nx, ny, cell, jitter, seed)?;
