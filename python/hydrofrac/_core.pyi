@@ -106,7 +106,7 @@ class Simulation:
         """q t (injection), the volume pumped into the column (column law), else 0 (m^3)."""
     @property
     def breakdown(self) -> Optional[tuple[float, float]]:
-        """The breakdown: (time, highest pressure before it) when the fracture first held as much as the hole (V >= h A0) or the fluid reached the edge."""
+        """The column law's breakdown (None for the other laws): (time, highest pressure before it) when the fracture first held as much as the hole (V >= h A0) or the fluid reached the edge."""
     @property
     def pump_start_time(self) -> Optional[float]:
         """Fluid time the column pump started (column_pump_rate > 0), None if it never did."""

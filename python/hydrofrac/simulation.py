@@ -198,9 +198,10 @@ class Simulation:
     q_lost = _prop("q_lost", "Current leak-off rate dV_lost/dt (m^3/s).")
     injected_volume = _prop("injected_volume", "Injected volume (m^3): q t for the injection law, what the "
                             "pump put into the column for the column law (column_pump_rate), else 0.")
-    breakdown = _prop("breakdown", "The breakdown: (time s, the highest pressure before it Pa) when the "
+    breakdown = _prop("breakdown", "The column law's breakdown: (time s, the highest pressure before it Pa) when the "
                       "fracture first held as much fluid as the hole (V >= h A0) or the fluid reached the "
-                      "domain's edge; None before (and for a run restored from a checkpoint that kept none).")
+                      "domain's edge; None before, for the other laws, and for a run restored from a "
+                      "checkpoint that kept none.")
     pump_start_time = _prop("pump_start_time", "Fluid time (s) at which the column pump started: the rock came to "
                             "rest before its breakdown (column_pump_rate > 0); None if it did not.")
     n_wet_sides = _prop("n_wet_sides", "Number of wet polygon sides.")

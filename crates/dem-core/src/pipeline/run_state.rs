@@ -59,9 +59,9 @@ pub struct RunState {
     /// Energies of the last force evaluation (J).
     pub beam_energy: f64,
     pub contact_energy: f64,
-    /// The breakdown: when the fracture first held as much fluid as the hole (V >= h A0) or the
-    /// fluid reached the domain's edge (docs/MODEL.md §9a), and the highest pressure until then;
-    /// None before.
+    /// The column law's breakdown: when the fracture first held as much fluid as the hole
+    /// (V >= h A0) or the fluid reached the domain's edge (docs/MODEL.md §9a), and the highest
+    /// pressure until then; None before, and for the other laws.
     pub breakdown: Option<Breakdown>,
     /// Fluid time at which the column pump started (`column_pump_rate > 0`: the rock came to
     /// rest before the breakdown; docs/MODEL.md §9a); None if it never did.

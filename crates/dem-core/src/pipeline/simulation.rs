@@ -370,10 +370,13 @@ impl Simulation {
             )));
         }
         self.state.fracture_volume = m.params.thickness * (self.region.area - self.region.initial_area);
-        // The breakdown (docs/MODEL.md §9a): the fracture holds as much fluid as the hole, or
-        // the fluid has reached the domain's edge.
+        // The column's breakdown (docs/MODEL.md §9a): the fracture holds as much fluid as the
+        // hole, or the fluid has reached the domain's edge. Only the column law has one: a stiff
+        // rock under injection stores far less than the hole (fig11-cal: V < h A0 to the end),
+        // and its breakdown is the first break of the ramp (hydrofrac.analysis).
         let broken_down = self.region.area >= 2.0 * self.region.initial_area || self.region.breakthrough;
-        if self.state.breakdown.is_none() && !self.state.breakdown_unknown && broken_down {
+        let column = m.params.fluid_model == FluidModel::Column;
+        if column && self.state.breakdown.is_none() && !self.state.breakdown_unknown && broken_down {
             self.state.breakdown = Some(Breakdown { time: self.state.time, pressure: self.state.peak_pressure });
         }
         Ok(spread)
