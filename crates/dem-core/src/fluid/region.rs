@@ -219,6 +219,12 @@ impl FluidRegion {
     /// number), not the plain sum of the shoelace areas: where rock polygons on two sides of
     /// a crack, or a fragment and the wall, overlap, the faces cross and the shoelace sum would
     /// count the overlap as negative fluid (docs/MODEL.md, Sec. 9).
+    /// The column's breakdown criterion (docs/MODEL.md §9a): the fracture holds as much fluid as
+    /// the hole (A >= 2 A0, i.e. V >= h A0), or the fluid has reached the domain's edge.
+    pub fn broken_down(&self) -> bool {
+        self.area >= 2.0 * self.initial_area || self.breakthrough
+    }
+
     pub fn walk(&mut self, topology: &Topology, bodies: &Bodies) {
         let loops = self.loop_points(topology, bodies);
         self.perimeter = loops.iter().map(|l| closed_length(l)).sum();

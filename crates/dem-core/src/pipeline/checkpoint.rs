@@ -199,8 +199,7 @@ fn assume_no_pump(sim: &mut Simulation) {
     let started = sim.region.hole.is_some();
     let column_p0 = if started && p.fluid_model == crate::model::FluidModel::Column { p.p0 } else { 0.0 };
     sim.state.peak_pressure = sim.state.pressure.max(column_p0);
-    let r = &sim.region;
-    sim.state.breakdown_unknown = started && (r.area >= 2.0 * r.initial_area || r.breakthrough);
+    sim.state.breakdown_unknown = started && sim.region.broken_down();
 }
 
 fn finish_restore(mut sim: Simulation, skin: f64) -> Result<Simulation> {

@@ -370,13 +370,11 @@ impl Simulation {
             )));
         }
         self.state.fracture_volume = m.params.thickness * (self.region.area - self.region.initial_area);
-        // The column's breakdown (docs/MODEL.md §9a): the fracture holds as much fluid as the
-        // hole, or the fluid has reached the domain's edge. Only the column law has one: a stiff
-        // rock under injection stores far less than the hole (fig11-cal: V < h A0 to the end),
-        // and its breakdown is the first break of the ramp (hydrofrac.analysis).
-        let broken_down = self.region.area >= 2.0 * self.region.initial_area || self.region.breakthrough;
+        // The column's breakdown (docs/MODEL.md §9a). Only the column law has one: a stiff rock
+        // under injection stores far less than the hole (fig11-cal: V < h A0 to the end), and
+        // its breakdown is the first break of the ramp (hydrofrac.analysis).
         let column = m.params.fluid_model == FluidModel::Column;
-        if column && self.state.breakdown.is_none() && !self.state.breakdown_unknown && broken_down {
+        if column && self.state.breakdown.is_none() && !self.state.breakdown_unknown && self.region.broken_down() {
             self.state.breakdown = Some(Breakdown { time: self.state.time, pressure: self.state.peak_pressure });
         }
         Ok(spread)
@@ -684,6 +682,7 @@ impl Simulation {
             && p.column_pump_rate > 0.0
             && self.state.pump_start.is_none()
             && self.state.breakdown.is_none()
+            && !self.state.breakdown_unknown
     }
 
     /// Pre-cuts a crack along the segment `a`-`b`: removes (without logging a break) every

@@ -151,18 +151,29 @@ fn strip_pump(run: &mut Vec<u8>) {
     run.truncate(run.len() - PUMP_BYTES);
 }
 
-#[test]
-fn a_version_4_run_state_restores_as_never_pumped() {
+/// The column of `stressed(true)` past its settling, in the fluid phase.
+fn stressed_running() -> Simulation {
     let mut sim = stressed(true);
     while sim.state.phase == Phase::Settling {
         sim.step(50).unwrap();
     }
-    sim.step(40).unwrap();
+    sim
+}
+
+/// `sim`'s checkpoint as version 4 of the run state wrote it (before the column pump).
+fn as_version_4(sim: &Simulation) -> Vec<u8> {
     let mut parts = sections(&sim.checkpoint());
     let run = parts.iter_mut().find(|(t, _, _)| t == RunState::SECTION).unwrap();
     strip_pump(&mut run.2);
     run.1 = 4;
-    let back = Simulation::restore(&assemble(&parts)).expect("version 4 restores");
+    assemble(&parts)
+}
+
+#[test]
+fn a_version_4_run_state_restores_as_never_pumped() {
+    let mut sim = stressed_running();
+    sim.step(40).unwrap();
+    let back = Simulation::restore(&as_version_4(&sim)).expect("version 4 restores");
     assert_eq!((back.state.pump_start, back.state.breakdown), (None, None));
     // Version 4 kept no peak pressure: a column's is its p0, where it starts.
     assert!(sim.state.peak_pressure > sim.state.pressure);
@@ -173,20 +184,13 @@ fn a_version_4_run_state_restores_as_never_pumped() {
 
 #[test]
 fn a_version_4_run_past_its_breakdown_restores_it_as_unknown_and_records_none() {
-    let mut sim = stressed(true);
-    while sim.state.phase == Phase::Settling {
-        sim.step(50).unwrap();
-    }
+    let mut sim = stressed_running();
     // A cut from the hole to beyond the domain's edge: the fluid reaches the edge (breakthrough)
     // when the next step walks it, which records the breakdown.
     let hole = sim.region.hole.unwrap();
     let centre = sim.model.bodies.position[hole];
     assert!(sim.cut(centre, centre + crate::geometry::Vec2::new(100.0, 0.3)) > 0);
-    let mut parts = sections(&sim.checkpoint());
-    let run = parts.iter_mut().find(|(t, _, _)| t == RunState::SECTION).unwrap();
-    strip_pump(&mut run.2);
-    run.1 = 4;
-    let mut back = Simulation::restore(&assemble(&parts)).expect("version 4 restores");
+    let mut back = Simulation::restore(&as_version_4(&sim)).expect("version 4 restores");
     sim.step(1).unwrap();
     back.step(1).unwrap();
     assert!(sim.region.breakthrough && back.region.breakthrough);
@@ -198,10 +202,7 @@ fn a_version_4_run_past_its_breakdown_restores_it_as_unknown_and_records_none() 
 
 #[test]
 fn a_pump_that_started_after_the_breakdown_is_refused() {
-    let mut sim = stressed(true);
-    while sim.state.phase == Phase::Settling {
-        sim.step(50).unwrap();
-    }
+    let mut sim = stressed_running();
     sim.step(40).unwrap();
     let t = sim.state.time;
     sim.state.breakdown = Some(crate::pipeline::simulation::Breakdown { time: 0.5 * t, pressure: 1e6 });
@@ -318,10 +319,7 @@ fn a_format_03_checkpoint_still_restores_and_continues_bitwise() {
 
 #[test]
 fn every_damaged_byte_and_cut_is_refused() {
-    let mut sim = stressed(true);
-    while sim.state.phase == Phase::Settling {
-        sim.step(50).unwrap();
-    }
+    let mut sim = stressed_running();
     sim.step(20).unwrap();
     let good = sim.checkpoint();
     let mut rng = SplitMix64::new(7);
