@@ -1,5 +1,6 @@
-"""The mechanisms beyond the paper's literal model: per-beam threshold distributions, bonds
-formed in the settled packing, and the quasi-static fluid clock (docs/MODEL.md §2a, §3, §11)."""
+"""The mechanisms beyond the paper's literal model: per-beam threshold distributions, static
+fatigue, bonds formed in the settled packing, and the quasi-static fluid clock (docs/MODEL.md
+§2a, §3, §3a, §11)."""
 from __future__ import annotations
 
 import math
@@ -81,6 +82,46 @@ def test_weak_beams_break_first_under_the_same_load():
     assert broken.sum() >= 5
     f = b["threshold_factor"]
     assert f[broken].mean() < f[~b["removed"]].mean() - 0.1
+
+
+# ------------------------------------------------------------------ static fatigue
+def _held_hole(**over) -> hf.Config:
+    """An 8x8 rock of Table I's stiffness with a hole held at 16 MPa, thresholds 1e-3: at rest its
+    most critical beam sits at ~0.77 of Eq. (4), so nothing breaks without fatigue."""
+    return table_i(hf.scenario("quick")).replace(nx=8, ny=8, fluid_model="constant", p0=16e6, damping=5e6,
+                                                 threshold_tensile=1e-3, threshold_shear=1e-3, threshold_angle=1e-3,
+                                                 loading="quasi_static", quasi_static_sync_every=0.05, **over)
+
+
+def _largest_criticality(sim: hf.Simulation) -> float:
+    """Eq. (4)'s largest strain over its threshold among the intact beams, from the beams' strains."""
+    cfg, b = sim.config, sim._sim.beams()
+    ratios = np.maximum.reduce([b["strain_tensile"] / cfg.threshold_tensile, b["strain_shear"] / cfg.threshold_shear,
+                                b["end_rotation"] / cfg.threshold_angle]) / b["threshold_factor"]
+    return float(ratios[b["intact"] & ~b["removed"]].max())
+
+
+def test_static_fatigue_breaks_a_held_beam_after_the_charles_time():
+    """Held below Eq. (4), a beam at criticality c breaks by fatigue after tau0 c^-n (Charles' law,
+    docs/MODEL.md §3a): the first break of the held hole comes at the time predicted from the
+    criticality measured at rest without fatigue, for two tau0 (the load's rise at t = 0, when
+    the beams accumulate less, makes it a little later)."""
+    calm = hf.Simulation(_held_hole(t_end=6.0))
+    calm._sim.step(10**6, until=1.0)
+    c = _largest_criticality(calm)
+    assert 0.6 < c < 0.95
+    calm.run(snapshot_every=None, checkpoint_every=None)
+    assert calm.n_broken == 0, "the held rock breaks without fatigue"
+    n = 30.0
+    for charles_time in (2.0, 4.0):
+        sim = hf.Simulation(_held_hole(t_end=charles_time + 1.0, fatigue_time=charles_time * c**n,
+                                       fatigue_exponent=n, fatigue_onset=0.5))
+        res = sim.run(record_every=0.1, snapshot_every=None, checkpoint_every=None)
+        first = float(res.events["time"].min())
+        assert charles_time <= first < 1.05 * charles_time, (charles_time, first)
+        damage = sim._sim.beams()["fatigue_damage"]
+        assert damage.max() >= 1.0 and np.all(damage >= 0.0)
+    assert np.all(calm._sim.beams()["fatigue_damage"] == 0.0)
 
 
 # ------------------------------------------------------------------ bonds formed when settled

@@ -72,7 +72,8 @@ class Simulation:
     def beams(self) -> dict[str, np.ndarray]:
         """Arrays per beam: i, j (int64), intact, removed (bool), rest_length, side_length,
         strain_tensile, strain_shear, end_rotation (max |end rotation|, rad), energy, threshold_factor,
-        side ((n, 4) x0, y0, x1, y1 of the shared side)."""
+        fatigue_damage (static fatigue, breaks at 1; 0 without it), side ((n, 4) x0, y0, x1, y1
+        of the shared side)."""
     def events(self) -> dict[str, np.ndarray]:
         """Beam breaks so far: time, step, beam, i, j, mode ('tension'|'shear'|'bending' as
         str array), x, y, energy."""

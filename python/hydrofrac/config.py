@@ -100,6 +100,9 @@ class Config(BaseModel):
     threshold_distribution: Literal["uniform", "power_law", "weibull"] = _core("threshold_distribution")
     threshold_exponent: float = _core("threshold_exponent")
     threshold_weibull_modulus: float = _core("threshold_weibull_modulus")
+    fatigue_time: float = _core("fatigue_time")
+    fatigue_exponent: float = _core("fatigue_exponent")
+    fatigue_onset: float = _core("fatigue_onset")
     threshold_seed: Optional[int] = _core("threshold_seed", default=None)
     bond_rest_state: Literal["tessellation", "settled", "mean_stress"] = _core("bond_rest_state")
     # --- tectonic stress
@@ -215,7 +218,7 @@ TABLES: dict[str, tuple[str, ...]] = {
              "shear_modulus", "granular_modulus", "contact_law", "contact_chord", "contact_friction",
              "contact_shear_ratio", "damping", "threshold_tensile",
              "threshold_shear", "threshold_angle", "threshold_distribution", "threshold_exponent",
-             "threshold_weibull_modulus", "threshold_seed", "bond_rest_state"),
+             "threshold_weibull_modulus", "threshold_seed", "fatigue_time", "fatigue_exponent", "fatigue_onset", "bond_rest_state"),
     "stress": ("sigma_x", "sigma_y", "border_width", "boundary", "far_field_shear_modulus",
                "stress_ramp_time", "settle_tolerance", "settle_max_time", "settle_remap"),
     "fluid": ("fluid_model", "p0", "injection_rate", "column_pump_rate", "column_section", "fluid_density", "gravity",

@@ -268,6 +268,7 @@ impl PySimulation {
         d.set_item("end_rotation", PyArray1::from_slice(py, &b.end_rotation))?;
         d.set_item("energy", PyArray1::from_slice(py, &b.energy))?;
         d.set_item("threshold_factor", PyArray1::from_slice(py, &b.threshold_factor))?;
+        d.set_item("fatigue_damage", PyArray1::from_slice(py, &b.fatigue_damage))?;
         let mut segs = Vec::with_capacity(b.len());
         for k in 0..b.len() {
             let i = b.body_i[k];

@@ -97,6 +97,8 @@ pub struct Beams {
     pub end_rotation: Vec<f64>,
     /// Strain energy of the last force evaluation (J).
     pub energy: Vec<f64>,
+    /// Static-fatigue damage (0 .. 1: breaks at 1; docs/MODEL.md §3a); 0 without fatigue.
+    pub fatigue_damage: Vec<f64>,
 }
 
 impl Beams {
@@ -131,6 +133,7 @@ impl Beams {
         self.strain_shear.push(0.0);
         self.end_rotation.push(0.0);
         self.energy.push(0.0);
+        self.fatigue_damage.push(0.0);
     }
 
     /// Draws every beam's threshold factor from `params.threshold_distribution`, in beam order

@@ -293,6 +293,14 @@ pub struct Params {
     pub threshold_exponent: f64,
     /// Weibull modulus m (> 0).
     pub threshold_weibull_modulus: f64,
+    /// Static fatigue (subcritical crack growth, docs/MODEL.md §3a): time to failure (s) of a
+    /// beam held just below its threshold; a beam held at criticality c >= `fatigue_onset`
+    /// breaks after `fatigue_time * c^-fatigue_exponent` of fluid time. 0 = no fatigue (Eq. 4 only).
+    pub fatigue_time: f64,
+    /// Stress-corrosion index n of the fatigue law (rocks: ~20-60).
+    pub fatigue_exponent: f64,
+    /// Criticality below which a beam accumulates no fatigue damage.
+    pub fatigue_onset: f64,
     /// Seed of the per-beam threshold factors.
     pub threshold_seed: u64,
     /// When the beams take their rest state.
@@ -412,6 +420,9 @@ impl Default for Params {
             threshold_distribution: ThresholdDistribution::Uniform,
             threshold_exponent: -0.7,
             threshold_weibull_modulus: 3.0,
+            fatigue_time: 0.0,
+            fatigue_exponent: 30.0,
+            fatigue_onset: 0.5,
             threshold_seed: 1,
             bond_rest_state: BondRestState::Tessellation,
             sigma_x: 0.0,

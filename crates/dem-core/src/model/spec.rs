@@ -80,6 +80,12 @@ pub const PARAM_SPEC: &[ParamSpec] = &[
          threshold_weibull_modulus); drawn from the seed"),
     spec!(threshold_exponent, "-", real(-1.0, false, f64::INFINITY, false), "Exponent r of the power-law threshold distribution"),
     spec!(threshold_weibull_modulus, "-", POSITIVE, "Modulus m of the Weibull threshold distribution"),
+    spec!(fatigue_time, "s", NON_NEGATIVE,
+        "Static fatigue (subcritical crack growth): a beam held at criticality c >= fatigue_onset (its largest \
+         strain of Eq. 4 over the threshold) breaks after fatigue_time * c^-fatigue_exponent of fluid time \
+         (damage summed over time); 0 = none (docs/MODEL.md §3a)"),
+    spec!(fatigue_exponent, "-", POSITIVE, "Stress-corrosion index n of the fatigue law (rocks ~20-60)"),
+    spec!(fatigue_onset, "-", THRESHOLD, "Criticality below which a beam accumulates no fatigue damage"),
     spec!(threshold_seed, "-", SEED, optional, "Seed of the per-beam threshold factors; none = the rock's seed"),
     spec!(bond_rest_state, "-", Domain::Choice(&["tessellation", "settled", "mean_stress"]),
         "When the beams become stress-free: tessellation (as built, the paper: beams carry the tectonic load \

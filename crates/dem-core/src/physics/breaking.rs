@@ -70,18 +70,22 @@ pub fn criticality(beams: &Beams, params: &Params) -> f64 {
     (0..beams.len()).filter(|&b| beams.intact[b]).map(|b| scale.of(beams, b)).fold(0.0, f64::max)
 }
 
-/// Applies Eq. (4) to every intact beam with the strains of the last force evaluation, marks
-/// the broken ones and logs them into `events`. Returns how many broke.
+/// Applies Eq. (4) to every intact beam with the strains of the last force evaluation, and
+/// breaks every intact beam whose static-fatigue damage has reached 1 (docs/MODEL.md §3a; in
+/// the mode of its largest strain ratio). Marks the broken ones and logs them into `events`.
+/// Returns how many broke.
 pub fn break_beams(beams: &mut Beams, bodies: &Bodies, params: &Params, time: f64, step: u64, events: &mut Vec<BreakEvent>) -> usize {
+    let scale = Criticality::new(params);
     let mut broken = 0;
     for b in 0..beams.len() {
         if !beams.intact[b] {
             continue;
         }
         let factor = beams.threshold_factor[b];
-        let Some(mode) = break_mode(beams.strain_tensile[b], beams.strain_shear[b], beams.end_rotation[b], params, factor)
-        else {
-            continue;
+        let mode = match break_mode(beams.strain_tensile[b], beams.strain_shear[b], beams.end_rotation[b], params, factor) {
+            Some(mode) => mode,
+            None if beams.fatigue_damage[b] >= 1.0 => dominant_mode(beams, b, &scale),
+            None => continue,
         };
         beams.intact[b] = false;
         broken += 1;
@@ -91,6 +95,65 @@ pub fn break_beams(beams: &mut Beams, bodies: &Bodies, params: &Params, time: f6
         events.push(BreakEvent { time, step, beam: b, mode, position: (a + c) * 0.5, energy: beams.energy[b] });
     }
     broken
+}
+
+/// Damage rate (1/s) of static fatigue at criticality `c`: `c^n / fatigue_time` from
+/// `fatigue_onset` on, 0 below it and without fatigue (docs/MODEL.md §3a).
+#[inline]
+fn fatigue_rate(c: f64, params: &Params) -> f64 {
+    if params.fatigue_time > 0.0 && c >= params.fatigue_onset {
+        c.powf(params.fatigue_exponent) / params.fatigue_time
+    } else {
+        0.0
+    }
+}
+
+/// Adds the static-fatigue damage of `fluid_dt` seconds of fluid time at the current strains to
+/// every intact beam (a beam held at constant criticality c breaks after
+/// `fatigue_time c^-n`, Charles' law). Nothing without fatigue.
+pub fn accumulate_fatigue(beams: &mut Beams, params: &Params, fluid_dt: f64) {
+    if params.fatigue_time <= 0.0 || fluid_dt <= 0.0 {
+        return;
+    }
+    let scale = Criticality::new(params);
+    for b in 0..beams.len() {
+        if beams.intact[b] {
+            beams.fatigue_damage[b] += fatigue_rate(scale.of(beams, b), params) * fluid_dt;
+        }
+    }
+}
+
+/// Fluid time (s) until the first intact beam's damage reaches 1 at the current strains;
+/// infinite without fatigue or when no beam accumulates damage. The quasi-static clock does
+/// not step past it, so fatigue breaks are timed to one step of dt.
+pub fn fatigue_horizon(beams: &Beams, params: &Params) -> f64 {
+    if params.fatigue_time <= 0.0 {
+        return f64::INFINITY;
+    }
+    let scale = Criticality::new(params);
+    (0..beams.len())
+        .filter(|&b| beams.intact[b])
+        .map(|b| {
+            let rate = fatigue_rate(scale.of(beams, b), params);
+            if rate > 0.0 { (1.0 - beams.fatigue_damage[b]).max(0.0) / rate } else { f64::INFINITY }
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// The mode of a beam's largest strain ratio (the mode a fatigue break is logged in).
+fn dominant_mode(beams: &Beams, b: usize, scale: &Criticality) -> BreakMode {
+    let (t, s, r) = (
+        beams.strain_tensile[b] * scale.to_tensile,
+        beams.strain_shear[b] * scale.to_shear,
+        beams.end_rotation[b] * scale.to_angle,
+    );
+    if t >= s && t >= r {
+        BreakMode::Tension
+    } else if s >= r {
+        BreakMode::Shear
+    } else {
+        BreakMode::Bending
+    }
 }
 
 #[cfg(test)]
@@ -128,5 +191,78 @@ mod tests {
         assert!((criticality(&b, &p) - 0.6).abs() < 1e-12);
         b.intact = vec![false; 3];
         assert_eq!(criticality(&b, &p), 0.0);
+    }
+
+    /// One beam between two unit squares, at tensile strain `strain` (threshold 0.01).
+    fn one_beam(strain: f64) -> (Beams, Bodies) {
+        let sq = |x: f64| vec![Vec2::new(x, 0.0), Vec2::new(x + 1.0, 0.0), Vec2::new(x + 1.0, 1.0), Vec2::new(x, 1.0)];
+        let bodies = Bodies::from_polygons(&[sq(0.0), sq(1.0)], 1.0, 1.0);
+        let beams = Beams {
+            body_i: vec![0],
+            body_j: vec![1],
+            side_i: vec![1],
+            side_j: vec![3],
+            intact: vec![true],
+            threshold_factor: vec![1.0],
+            strain_tensile: vec![strain],
+            strain_shear: vec![0.0],
+            end_rotation: vec![0.0],
+            energy: vec![0.0],
+            fatigue_damage: vec![0.0],
+            ..Beams::default()
+        };
+        (beams, bodies)
+    }
+
+    /// Steps of `dt` (damage, then the breaking pass of the next step) until the beam breaks;
+    /// the fluid time of the break.
+    fn time_to_fatigue_break(params: &Params, strain: f64, dt: f64) -> Option<f64> {
+        let (mut beams, bodies) = one_beam(strain);
+        let mut events = Vec::new();
+        for k in 1..=1_000_000u64 {
+            accumulate_fatigue(&mut beams, params, dt);
+            if break_beams(&mut beams, &bodies, params, k as f64 * dt, k, &mut events) > 0 {
+                assert_eq!(events[0].mode, BreakMode::Tension);
+                return Some(k as f64 * dt);
+            }
+        }
+        None
+    }
+
+    #[test]
+    fn fatigue_breaks_after_the_charles_time_and_not_below_onset() {
+        let p = Params {
+            threshold_tensile: 0.01,
+            threshold_shear: 0.01,
+            threshold_angle: 0.01,
+            fatigue_time: 2.0,
+            fatigue_exponent: 20.0,
+            fatigue_onset: 0.6,
+            ..Params::default()
+        };
+        // Held at c: breaks after t_f = fatigue_time c^-n (to one step).
+        for c in [0.7, 0.8, 0.95] {
+            let expected = 2.0 * f64::powf(c, -20.0);
+            let dt = expected / 1000.0;
+            let t = time_to_fatigue_break(&p, c * 0.01, dt).expect("broke");
+            assert!((t - expected).abs() <= 1.01 * dt, "c {c}: broke at {t}, Charles time {expected}");
+        }
+        // Below the onset no damage: never breaks.
+        let (mut beams, bodies) = one_beam(0.59 * 0.01);
+        accumulate_fatigue(&mut beams, &p, 1e9);
+        assert_eq!(break_beams(&mut beams, &bodies, &p, 1.0, 1, &mut Vec::new()), 0);
+        assert_eq!((beams.fatigue_damage[0], fatigue_horizon(&beams, &p)), (0.0, f64::INFINITY));
+        // The horizon is the time left at the current rate.
+        let (mut beams, _) = one_beam(0.8 * 0.01);
+        accumulate_fatigue(&mut beams, &p, 1.0);
+        let rate = f64::powf(0.8, 20.0) / 2.0;
+        let horizon = fatigue_horizon(&beams, &p);
+        assert!((horizon - (1.0 - rate) / rate).abs() < 1e-9 * horizon, "{horizon}");
+        // Without fatigue nothing accumulates.
+        let p0 = Params { fatigue_time: 0.0, ..p };
+        let (mut beams, bodies) = one_beam(0.99 * 0.01);
+        accumulate_fatigue(&mut beams, &p0, 1e12);
+        assert_eq!(break_beams(&mut beams, &bodies, &p0, 1.0, 1, &mut Vec::new()), 0);
+        assert_eq!((beams.fatigue_damage[0], fatigue_horizon(&beams, &p0)), (0.0, f64::INFINITY));
     }
 }

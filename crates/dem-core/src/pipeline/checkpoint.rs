@@ -67,6 +67,7 @@ impl Simulation {
             s.write_cement(w);
             s.write_equilibrium_criticality(w);
             s.write_pump(w);
+            RunState::write_fatigue(w, &m.beams.fatigue_damage);
         });
         w.section(NEIGHBORS_SECTION, 1, |w| w.f64(self.neighbors.skin));
         w.section(ContactHistory::SECTION, ContactHistory::SECTION_VERSION, |w| self.contacts.write_checkpoint(w));
@@ -155,6 +156,10 @@ fn restore_sections(file: &mut Reader) -> Result<Simulation> {
             sim.state.read_pump(r)?;
         } else {
             assume_no_pump(&mut sim);
+        }
+        // Before version 6 there was no fatigue: no damage, and the restored parameters have none.
+        if version >= 6 {
+            sim.model.beams.fatigue_damage = RunState::read_fatigue(r, n_beams)?;
         }
         Ok(())
     })?;

@@ -124,8 +124,8 @@ impl RunState {
     pub(crate) const SECTION: &'static [u8; 8] = b"runstate";
     /// 3: the step the bonds formed at while settling (`write_cement`); 4: the equilibrium
     /// samples' criticalities (`write_equilibrium_criticality`); 5: the breakdown and
-    /// the column pump (`write_pump`).
-    pub(crate) const SECTION_VERSION: u64 = 5;
+    /// the column pump (`write_pump`); 6: static fatigue (`write_fatigue`).
+    pub(crate) const SECTION_VERSION: u64 = 6;
 
     pub(crate) fn write_main(&self, w: &mut Writer) {
         w.u64(self.step);
@@ -319,6 +319,21 @@ impl RunState {
             }
         }
         Ok(())
+    }
+
+    /// The static-fatigue state (docs/MODEL.md §3a): every beam's damage.
+    pub(crate) fn write_fatigue(w: &mut Writer, damage: &[f64]) {
+        w.f64s(damage);
+    }
+
+    /// Reads what [`RunState::write_fatigue`] wrote: `n_beams` damages, each finite and >= 0
+    /// (a beam that broke by fatigue keeps the damage it broke at, >= 1).
+    pub(crate) fn read_fatigue(r: &mut Reader, n_beams: usize) -> Result<Vec<f64>> {
+        let damage = r.exactly(n_beams, "beam fatigue damages", Reader::f64s)?;
+        if damage.iter().any(|d| !(d.is_finite() && *d >= 0.0)) {
+            return Err(corrupt("beam fatigue damage negative or not finite"));
+        }
+        Ok(damage)
     }
 
     /// The clocks of a checkpoint that has none (format 01): derived from the stored times.

@@ -40,7 +40,7 @@ use crate::geometry::voronoi::{self, Tessellation};
 use crate::geometry::{segments_cross, Vec2};
 use crate::model::{BondRestState, FluidModel, Model, Params, WellWall};
 pub use crate::physics::breaking::BreakEvent;
-use crate::physics::breaking::break_beams;
+use crate::physics::breaking::{accumulate_fatigue, break_beams, fatigue_horizon};
 use crate::physics::stability::critical_time_step;
 
 /// A polygon moving more than this fraction of its size in one step is divergence.
@@ -239,6 +239,12 @@ impl Simulation {
         let broke = self.timed(Stage::Breaking, Self::break_beams);
         let spread = self.timed(Stage::FluidRegion, |sim| sim.update_fluid_region(broke))?;
         let ticks = self.timed(Stage::FluidClock, |sim| sim.advance_clock(broke))?;
+        // Static fatigue over the fluid time this step advanced; its breaks come in the next
+        // step's breaking stage (docs/MODEL.md §3a).
+        self.timed(Stage::Breaking, |sim| {
+            let m = &mut sim.model;
+            accumulate_fatigue(&mut m.beams, &m.params, ticks as f64 * m.params.dt)
+        });
         self.timed(Stage::Leakoff, |sim| sim.update_leakoff(spread, ticks))?;
         self.timed(Stage::PressureLaw, Self::update_pressure);
         self.timed(Stage::StopRules, Self::apply_stop_rules);
@@ -454,7 +460,12 @@ impl Simulation {
             }
             Phase::Running => {
                 let p = &self.model.params;
-                let ticks_left = super::loading::ticks_to_landing(self.state.fluid_ticks, p);
+                let mut ticks_left = super::loading::ticks_to_landing(self.state.fluid_ticks, p);
+                // Never step past the next fatigue break (at the strains of now).
+                let horizon = fatigue_horizon(&self.model.beams, p);
+                if horizon.is_finite() {
+                    ticks_left = ticks_left.min(((horizon / dt).ceil() as u64).max(1));
+                }
                 let lag = if p.loading == crate::model::Loading::QuasiStatic { self.rest_measures().strain_lag } else { 0.0 };
                 let ticks = self.state.clock.advance(p, broke, lag, ticks_left);
                 self.state.fluid_ticks += ticks;

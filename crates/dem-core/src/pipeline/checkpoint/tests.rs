@@ -160,13 +160,73 @@ fn stressed_running() -> Simulation {
     sim
 }
 
-/// `sim`'s checkpoint as version 4 of the run state wrote it (before the column pump).
-fn as_version_4(sim: &Simulation) -> Vec<u8> {
+/// Drops the fatigue field (`write_fatigue`: one damage per beam), which must hold no damage.
+fn strip_fatigue(run: &mut Vec<u8>, n_beams: usize) {
+    let bytes = 8 + 8 * n_beams;
+    let tail = &run[run.len() - bytes..];
+    assert_eq!(u64::from_le_bytes(tail[..8].try_into().unwrap()), n_beams as u64);
+    assert!(tail[8..].iter().all(|&b| b == 0), "the run has fatigue damage");
+    run.truncate(run.len() - bytes);
+}
+
+/// `sim`'s checkpoint as version `version` (4 or 5) of the run state wrote it: 5 before static
+/// fatigue, 4 before the column pump too.
+fn as_version(sim: &Simulation, version: u64) -> Vec<u8> {
     let mut parts = sections(&sim.checkpoint());
     let run = parts.iter_mut().find(|(t, _, _)| t == RunState::SECTION).unwrap();
-    strip_pump(&mut run.2);
-    run.1 = 4;
+    strip_fatigue(&mut run.2, sim.model.beams.len());
+    if version <= 4 {
+        strip_pump(&mut run.2);
+    }
+    run.1 = version;
     assemble(&parts)
+}
+
+fn as_version_4(sim: &Simulation) -> Vec<u8> {
+    as_version(sim, 4)
+}
+
+/// `stressed_running` with static fatigue strong enough to damage its beams within steps.
+fn fatigued_running() -> Simulation {
+    let mut sim = stressed_running();
+    let p = &mut sim.model.params;
+    (p.fatigue_time, p.fatigue_exponent, p.fatigue_onset) = (1e-3, 2.0, 1e-3);
+    sim
+}
+
+#[test]
+fn a_checkpoint_with_fatigue_damage_resumes_bitwise() {
+    let mut sim = fatigued_running();
+    sim.step(30).unwrap();
+    let damaged = sim.model.beams.fatigue_damage.iter().filter(|&&d| d > 0.0).count();
+    assert!(damaged > 0, "no beam took fatigue damage");
+    let mut back = Simulation::restore(&sim.checkpoint()).expect("restore with fatigue");
+    assert_eq!(back.model.beams.fatigue_damage, sim.model.beams.fatigue_damage);
+    sim.step(30).unwrap();
+    back.step(30).unwrap();
+    same_state(&sim, &back);
+    assert_eq!(back.model.beams.fatigue_damage, sim.model.beams.fatigue_damage);
+    assert_eq!(back.checkpoint(), sim.checkpoint());
+}
+
+#[test]
+fn a_version_5_run_state_restores_without_fatigue_damage() {
+    let mut sim = stressed_running();
+    sim.step(40).unwrap();
+    let back = Simulation::restore(&as_version(&sim, 5)).expect("version 5 restores");
+    assert!(back.model.beams.fatigue_damage.iter().all(|&d| d == 0.0));
+    assert_eq!(back.checkpoint(), sim.checkpoint());
+}
+
+#[test]
+fn corrupt_fatigue_damage_is_refused() {
+    let mut sim = fatigued_running();
+    sim.step(5).unwrap();
+    for bad in [f64::NAN, -0.5, f64::INFINITY] {
+        sim.model.beams.fatigue_damage[0] = bad;
+        let err = Simulation::restore(&sim.checkpoint()).err().expect("refused").to_string();
+        assert!(err.contains("fatigue damage"), "{err}");
+    }
 }
 
 #[test]
@@ -221,6 +281,7 @@ fn a_version_1_run_state_without_pore_pressure_still_restores() {
     let sim = stressed(true);
     let mut parts = sections(&sim.checkpoint());
     let run = parts.iter_mut().find(|(t, _, _)| t == RunState::SECTION).unwrap();
+    strip_fatigue(&mut run.2, sim.model.beams.len());
     strip_pump(&mut run.2);
     // Version 4 appended the equilibrium samples' criticalities (none while settling: a count
     // of 0), version 3 before it the cement step (none: u64::MAX), version 2 before that the
@@ -249,6 +310,7 @@ fn a_version_3_run_state_restores_its_equilibrium_samples_as_unknown() {
     assert!(n > 0, "no equilibrium samples");
     let mut parts = sections(&sim.checkpoint());
     let run = parts.iter_mut().find(|(t, _, _)| t == RunState::SECTION).unwrap();
+    strip_fatigue(&mut run.2, sim.model.beams.len());
     strip_pump(&mut run.2);
     run.2.truncate(run.2.len() - 8 * (n + 1));
     run.1 = 3;
