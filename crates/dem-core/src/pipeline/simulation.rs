@@ -9,12 +9,14 @@
 //!    `beam_forces` (Eq. 2), `overlap_contacts` (Eq. 5), `border_elements` (tectonic stress),
 //!    `fluid_pressure` (Eq. 8);
 //! 4. `kick` — velocities from the new forces, with the damping of Eq. (6);
-//! 5. `breaking` — Eq. (4) on the strains of the force stage (physics::breaking);
+//! 5. `breaking` — Eq. (4) on the strains of the force stage, and the beams whose static
+//!    fatigue damage reached 1 (physics::breaking; docs/MODEL.md §3a);
 //! 6. `fluid_region` — the fluid enters newly broken connected sides; boundary walk; V; the
 //!    breakdown (V >= h A0, docs/MODEL.md §9a);
 //! 7. `fluid_clock` — how far the fluid time advances this step (1 dt in dynamic loading; up
 //!    to `quasi_static_max_speedup` dt in quasi-static loading, pipeline::loading); the end of
-//!    settling (t = 0) is decided here;
+//!    settling (t = 0) is decided here; never past the next fatigue break; then (timed under
+//!    `breaking`) the fatigue damage of the fluid time it advanced;
 //! 8. `leakoff` — Darcy loss rate, Eqs. (10)-(13), integrated over the fluid-time step;
 //! 9. `pressure_law` — Eq. (9) (with the column pump's volume) or (14) at the new fluid time;
 //! 10. `stop_rules` — end time, target volume, breakthrough, equilibrium (pipeline::stop_rules);
