@@ -93,6 +93,24 @@ def test_scenarios_lists_one_line_each(cli):
     assert any(line.startswith("fig11 ") for line in lines)
 
 
+def test_params_prints_a_config_of_every_default(cli, tmp_path):
+    """`hydrofrac params` lists every key of every table once, as TOML that loads back as the
+    default config (keys without a default as comments), each with its description."""
+    code, out, err = cli("params")
+    assert code == 0 and not err
+    path = tmp_path / "all.toml"
+    path.write_text(out)
+    assert hf.load_config(path) == hf.Config()
+    entries = [line for line in out.splitlines() if line and not line.startswith("[")]
+    named = [line.split()[1] if line.startswith("# ") else line.split()[0] for line in entries]
+    assert sorted(named) == sorted(k for k in hf.Config.model_fields if k not in ("name", "description"))
+    assert all("  # " in line for line in entries)
+    code, out, _ = cli("params", "leakoff", "fatigue_time")
+    assert code == 0 and "[leakoff]" in out and "fatigue_time = 0.0" in out and "[stress]" not in out
+    code, _, err = cli("params", "no_such_key")
+    assert code == 2 and "no_such_key" in err and len(err.strip().splitlines()) == 1
+
+
 def test_validate_ok(cli, tmp_path):
     path = hf.save_config(hf.scenario("fig9"), tmp_path / "fig9.toml")
     code, out, _ = cli("validate", path)

@@ -291,6 +291,34 @@ def cmd_scenarios(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def cmd_params(args: argparse.Namespace) -> int:
+    """Every config key by table, as TOML with its default and description (a key or table
+    name narrows the list)."""
+    import tomli_w
+
+    from .config import TABLES, Config
+
+    fields = Config.model_fields
+    wanted = set(args.names or [])
+    unknown = wanted - set(TABLES) - set(fields)
+    if unknown:
+        raise UsageError(f"params: unknown key or table {', '.join(sorted(unknown))} "
+                         f"(tables: {', '.join(TABLES)}; keys: see `hydrofrac params`)")
+    for table, keys in TABLES.items():
+        shown = [k for k in keys if not wanted or table in wanted or k in wanted]
+        if not shown:
+            continue
+        print(f"[{table}]")
+        for key in shown:
+            field = fields[key]
+            default = field.default
+            line = (f"# {key} = (none)" if default is None
+                    else tomli_w.dumps({key: default}).strip())
+            print(f"{line:<40}  # {field.description or ''}")
+        print()
+    return EXIT_OK
+
+
 def cmd_validate(args: argparse.Namespace) -> int:
     cfg = resolve_config(args.file, args.set or [])
     from .simulation import check_memory
@@ -388,6 +416,9 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("run_dir")
     pl.add_argument("--out", help="figure directory (default: the run directory)")
     pl.set_defaults(func=cmd_plot)
+    pa = sub.add_parser("params", help="every config key with its default, unit and meaning, by table")
+    pa.add_argument("names", nargs="*", metavar="KEY_OR_TABLE", help="only these keys or tables")
+    pa.set_defaults(func=cmd_params)
     v = sub.add_parser("validate", help="check a config file or scenario")
     v.add_argument("file")
     v.add_argument("--set", action="append", metavar="NAME=VALUE")
