@@ -109,7 +109,7 @@ fn fatigue_rate(c: f64, params: &Params) -> f64 {
 }
 
 /// Adds the static-fatigue damage of `fluid_dt` seconds of fluid time at the current strains to
-/// every intact beam (a beam held at constant criticality c breaks after
+/// every intact beam, up to 1 (a beam held at constant criticality c breaks after
 /// `fatigue_time c^-n`, Charles' law). Nothing without fatigue.
 pub fn accumulate_fatigue(beams: &mut Beams, params: &Params, fluid_dt: f64) {
     if params.fatigue_time <= 0.0 || fluid_dt <= 0.0 {
@@ -118,7 +118,10 @@ pub fn accumulate_fatigue(beams: &mut Beams, params: &Params, fluid_dt: f64) {
     let scale = Criticality::new(params);
     for b in 0..beams.len() {
         if beams.intact[b] {
-            beams.fatigue_damage[b] += fatigue_rate(scale.of(beams, b), params) * fluid_dt;
+            // Capped at 1 (due): a rate that overflows (tiny fatigue_time, huge exponent) gives
+            // a due beam, never an infinite damage.
+            let damage = beams.fatigue_damage[b] + fatigue_rate(scale.of(beams, b), params) * fluid_dt;
+            beams.fatigue_damage[b] = damage.min(1.0);
         }
     }
 }
@@ -258,6 +261,12 @@ mod tests {
         let rate = f64::powf(0.8, 20.0) / 2.0;
         let horizon = fatigue_horizon(&beams, &p);
         assert!((horizon - (1.0 - rate) / rate).abs() < 1e-9 * horizon, "{horizon}");
+        // A rate that overflows makes the beam due, with a damage of 1, not infinity.
+        let tiny = Params { fatigue_time: 1e-320, fatigue_exponent: 1.0, ..p };
+        let (mut beams, bodies) = one_beam(0.8 * 0.01);
+        accumulate_fatigue(&mut beams, &tiny, 1.0);
+        assert_eq!(beams.fatigue_damage[0], 1.0);
+        assert_eq!(break_beams(&mut beams, &bodies, &tiny, 1.0, 1, &mut Vec::new()), 1);
         // Without fatigue nothing accumulates.
         let p0 = Params { fatigue_time: 0.0, ..p };
         let (mut beams, bodies) = one_beam(0.99 * 0.01);

@@ -13,7 +13,7 @@
 //! | `beams` | `model::Beams` | intact/removed, strains, energy, rest state |
 //! | `borders` | `model::Borders` | displacement, velocity, net force of each border element |
 //! | `fluidreg` | `fluid::region::FluidRegion` | wet flags, hole, A(0), breakthrough |
-//! | `runstate` | `pipeline::run_state::RunState` | counters, phase, read-outs, events, clocks |
+//! | `runstate` | `pipeline::run_state::RunState` | counters, phase, read-outs, events, clocks, the beams' fatigue damage |
 //! | `neighbrs` | `pipeline::neighbors::NeighborList` | the skin |
 //! | `contacts` | `pipeline::contact_history::ContactHistory` | anchors of the frictional contacts (absent before friction existed: none) |
 //!

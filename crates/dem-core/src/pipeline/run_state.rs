@@ -326,12 +326,12 @@ impl RunState {
         w.f64s(damage);
     }
 
-    /// Reads what [`RunState::write_fatigue`] wrote: `n_beams` damages, each finite and >= 0
-    /// (a beam that broke by fatigue keeps the damage it broke at, >= 1).
+    /// Reads what [`RunState::write_fatigue`] wrote: `n_beams` damages, each in [0, 1] (1: due
+    /// or broken by fatigue).
     pub(crate) fn read_fatigue(r: &mut Reader, n_beams: usize) -> Result<Vec<f64>> {
         let damage = r.exactly(n_beams, "beam fatigue damages", Reader::f64s)?;
-        if damage.iter().any(|d| !(d.is_finite() && *d >= 0.0)) {
-            return Err(corrupt("beam fatigue damage negative or not finite"));
+        if damage.iter().any(|d| !(0.0..=1.0).contains(d)) {
+            return Err(corrupt("beam fatigue damage outside [0, 1] (or NaN)"));
         }
         Ok(damage)
     }

@@ -222,7 +222,7 @@ fn a_version_5_run_state_restores_without_fatigue_damage() {
 fn corrupt_fatigue_damage_is_refused() {
     let mut sim = fatigued_running();
     sim.step(5).unwrap();
-    for bad in [f64::NAN, -0.5, f64::INFINITY] {
+    for bad in [f64::NAN, -0.5, 1.5, f64::INFINITY] {
         sim.model.beams.fatigue_damage[0] = bad;
         let err = Simulation::restore(&sim.checkpoint()).err().expect("refused").to_string();
         assert!(err.contains("fatigue damage"), "{err}");
