@@ -14,7 +14,7 @@ def _pressurised(boundary: str, **over) -> hf.Simulation:
     """An unbreakable stress-free 10x10 rock of the calibrated moduli with 20 MPa in its hole,
     run to rest (dynamic loading: the quasi-static clock lets an unbreakable rock lag)."""
     cfg = hf.scenario("fig7-cal").replace(
-        nx=10, ny=10, boundary=boundary, fluid_model="constant", p0=20e6, threshold_tensile=1.0,
+        nx=10, ny=10, boundary=boundary, fluid_model="constant", p0=20e6, column_pump_rate=0.0, threshold_tensile=1.0,
         threshold_shear=1.0, threshold_angle=1.0, stop_at_equilibrium=False,
         **{"loading": "dynamic", "t_end": 1.5, **over})
     sim = hf.Simulation(cfg)

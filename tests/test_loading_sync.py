@@ -90,7 +90,9 @@ def test_column_law_mechanics_are_the_dynamic_ones_step_for_step(p0, breaks):
     §11). fig7-cal at 12x12: from 34 MPa nothing breaks and the clock runs ~4x ahead; from 47 MPa
     the crack breaks through. (At 30x30, where it arrests, both loadings break the same beams in
     the same steps: docs/PERFORMANCE.md.)"""
-    cfg = hf.scenario("fig7-cal").replace(nx=12, ny=12, seed=1, p0=p0, equilibrium_window=2.0, vtk=False)
+    # The column law as written (no pump: at 34 MPa the pump would start instead of the stop).
+    cfg = hf.scenario("fig7-cal").replace(nx=12, ny=12, seed=1, p0=p0, equilibrium_window=2.0, vtk=False,
+                                          column_pump_rate=0.0)
     quasi = hf.Simulation(cfg)
     res = quasi.run(snapshot_every=None, checkpoint_every=None)
     steps = quasi._sim.step_count
