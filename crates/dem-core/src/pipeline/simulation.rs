@@ -24,6 +24,14 @@
 //!
 //! Breaking follows the kick so that a break acts from the next step's forces on, and the
 //! pressure law follows the leak-off so that Eq. (14) sees this step's V_lost.
+//!
+//! The fluid stages (6, 8, 9) and the start of the fluid at t = 0 are in `simulation/fluid.rs`;
+//! the rest measures the quasi-static clock (7) judges are in `simulation/rest.rs`.
+
+mod fluid;
+mod rest;
+
+use fluid::{hole_polygon, on_domain_edge};
 
 use super::contact_history::ContactHistory;
 use super::forces::{EnergyKind, ForceStage, ForceStages, ForceWorld};
@@ -36,11 +44,9 @@ pub use super::stop_rules::StopReason;
 use super::timers::{Stage, StageTimers};
 use crate::error::{DemError, Result};
 use crate::fluid::leakoff::{LeakoffSolver, OuterBoundary};
-use crate::fluid::pressure::pressure;
 use crate::fluid::region::FluidRegion;
 use crate::geometry::voronoi::{self, Tessellation};
-use crate::geometry::{segments_cross, Vec2};
-use crate::model::{BondRestState, FluidModel, Model, Params, WellWall};
+use crate::model::{BondRestState, FluidModel, Model, Params};
 pub use crate::physics::breaking::BreakEvent;
 use crate::physics::breaking::{accumulate_fatigue, break_beams, fatigue_horizon};
 use crate::physics::stability::critical_time_step;
@@ -49,8 +55,6 @@ use crate::physics::stability::critical_time_step;
 const MAX_MOVE_FRACTION: f64 = 0.1;
 /// Settled border elements carry their load to this relative accuracy.
 const SETTLE_FORCE_TOLERANCE: f64 = 1e-3;
-/// Smallest stress (Pa) the quasi-static rest test scales the net forces by.
-const MIN_LOAD_SCALE: f64 = 1e5;
 /// Steps between the settling checks.
 const SETTLE_CHECK_EVERY: u64 = 100;
 
@@ -357,91 +361,6 @@ impl Simulation {
         break_beams(&mut m.beams, &m.bodies, &m.params, st.time, st.step, &mut st.events) > 0
     }
 
-    fn fluid_active(&self) -> bool {
-        self.region.hole.is_some()
-    }
-
-    /// Spreads the fluid into newly broken connected cracks, walks the boundary, and updates
-    /// the fracture volume. A walk that does not close (broken side topology) is an error: the
-    /// area it would give means nothing.
-    fn update_fluid_region(&mut self, broke: bool) -> Result<bool> {
-        if !self.fluid_active() {
-            return Ok(false);
-        }
-        let m = &self.model;
-        let spread = broke && self.region.spread(&m.topology, &m.bodies, &m.beams);
-        self.region.walk(&m.topology, &m.bodies);
-        if self.region.open_loops > 0 {
-            return Err(DemError::FluidRegion(format!(
-                "{} boundary walk(s) do not close at step {} (broken side topology); the fracture area is not defined",
-                self.region.open_loops, self.state.step
-            )));
-        }
-        self.state.fracture_volume = m.params.thickness * (self.region.area - self.region.initial_area);
-        // The column's breakdown (docs/MODEL.md §9a). Only the column law has one: a stiff rock
-        // under injection stores far less than the hole (fig11-cal: V < h A0 to the end), and
-        // its breakdown is the first break of the ramp (hydrofrac.analysis).
-        let column = m.params.fluid_model == FluidModel::Column;
-        if column && self.state.breakdown.is_none() && !self.state.breakdown_unknown && self.region.broken_down() {
-            self.state.breakdown = Some(Breakdown { time: self.state.time, pressure: self.state.peak_pressure });
-        }
-        Ok(spread)
-    }
-
-    /// Leak-off rate from the cached conductance; re-rasterizes the fluid region every
-    /// `leakoff_every` steps or when it spread.
-    fn update_leakoff(&mut self, spread: bool, ticks: u64) -> Result<()> {
-        if !self.fluid_active() {
-            return Ok(());
-        }
-        let Some(solver) = self.leakoff.as_mut() else { return Ok(()) };
-        let p = &self.model.params;
-        // The step counter was advanced by the clock stage: step - 1 is this step's index.
-        if spread || (self.state.step - 1) % p.leakoff_every == 0 || self.state.leakoff_loops.is_empty() {
-            let loops = self.region.loop_points(&self.model.topology, &self.model.bodies);
-            solver.update(&loops)?;
-            self.state.conductance = solver.conductance();
-            self.state.leakoff_loops = loops;
-        }
-        // (h k / mu) (p - p_res) G in this order: the steady rate is bitwise what it always was.
-        let darcy = p.thickness * p.permeability / p.viscosity;
-        let excess = self.state.pressure - p.reservoir_pressure;
-        let dt = p.dt;
-        self.state.q_lost = if p.pore_storage > 0.0 {
-            darcy * self.advance_pore_pressure(excess, ticks)?
-        } else {
-            darcy * excess * self.state.conductance
-        };
-        self.state.lost_volume += self.state.q_lost * (ticks as f64 * dt);
-        Ok(())
-    }
-
-    /// Transient leak-off: advances the pore pressure by whole `pore_time_step`s of the fluid
-    /// time passed (backward Euler, the fluid at `excess = p - p_res`) and returns the flux out
-    /// of the fluid region at that pressure, in units of `h k / mu` (Pa).
-    fn advance_pore_pressure(&mut self, excess: f64, ticks: u64) -> Result<f64> {
-        let Some(solver) = self.leakoff.as_mut() else { return Ok(0.0) };
-        let p = &self.model.params;
-        if self.state.pore_excess.is_empty() {
-            self.state.pore_excess = vec![0.0; solver.grid().len()];
-        }
-        let step_ticks = ((p.pore_time_step / p.dt).round() as u64).max(1);
-        let step = step_ticks as f64 * p.dt;
-        let spacing = solver.grid().spacing;
-        let shift = spacing * spacing * p.pore_storage * p.viscosity / (p.permeability * step);
-        self.state.pore_pending_ticks += ticks;
-        while self.state.pore_pending_ticks >= step_ticks {
-            solver.advance_pore_pressure(&mut self.state.pore_excess, excess, shift)?;
-            self.state.pore_pending_ticks -= step_ticks;
-        }
-        Ok(solver.transient_loss(&self.state.pore_excess, excess))
-    }
-
-    /// Nodes of the leak-off grid (0 without leak-off).
-    pub(crate) fn leakoff_grid_nodes(&self) -> usize {
-        self.leakoff.as_ref().map_or(0, |s| s.grid().len())
-    }
-
     /// Advances the step counter and the clocks; ends settling (t = 0) when the rock has
     /// settled. Returns the fluid-time step in units of dt (0 while settling).
     fn advance_clock(&mut self, broke: bool) -> Result<u64> {
@@ -478,109 +397,6 @@ impl Simulation {
         }
     }
 
-    /// How far the rock is from rest (docs/MODEL.md §11): the net force (or torque over the
-    /// polygon's radius) on each free polygon, and the net force on each free border element,
-    /// over the load scale (pressure or tectonic stress times a mean polygon size times h; at
-    /// least `MIN_LOAD_SCALE`: below it nothing in the rock happens, and at the start of an
-    /// injection, p = 0, the ratio needs a scale). The clock's lag weights the imbalance by the
-    /// rock's criticality, or with `quasi_static_local_lag` a polygon's by that of the beams
-    /// it and its neighbours hold. Read-only: a user can see what a run waits on.
-    pub fn rest_measures(&self) -> super::loading::RestMeasures {
-        use super::loading::strain_lag;
-        let (b, p, br, beams) = (&self.model.bodies, &self.model.params, &self.model.borders, &self.model.beams);
-        let stress = self.state.pressure.abs().max(p.sigma_x).max(p.sigma_y).max(MIN_LOAD_SCALE);
-        let force_scale = stress * self.mean_size * p.thickness;
-        let imbalance_of = |i: usize| {
-            if b.active[i] && !b.fixed[i] {
-                b.force[i].norm().max(b.torque[i].abs() / b.equal_radius[i]) / force_scale
-            } else {
-                0.0
-            }
-        };
-        let mut m = super::loading::RestMeasures {
-            imbalance: 0.0,
-            polygon_imbalance: 0.0,
-            worst_polygon: None,
-            border_imbalance: 0.0,
-            worst_border: None,
-            criticality: 0.0,
-            strain_lag: 0.0,
-            lagging_polygon: None,
-        };
-        let weights = p.quasi_static_local_lag.then(|| self.local_criticality());
-        m.criticality = match &weights {
-            // Every intact beam's criticality is some polygon's weight, and no weight exceeds it.
-            Some(w) => w.iter().copied().fold(0.0, f64::max),
-            None => crate::physics::breaking::criticality(beams, p),
-        };
-        for i in 0..b.len() {
-            let r = imbalance_of(i);
-            if r > m.polygon_imbalance {
-                (m.polygon_imbalance, m.worst_polygon) = (r, Some(i));
-            }
-            if let Some(w) = &weights {
-                let lag = strain_lag(r, w[i]);
-                if lag > m.strain_lag {
-                    (m.strain_lag, m.lagging_polygon) = (lag, Some(i));
-                }
-            }
-        }
-        if weights.is_none() {
-            // Every polygon weighted by the rock's largest criticality.
-            (m.strain_lag, m.lagging_polygon) = (strain_lag(m.polygon_imbalance, m.criticality), m.worst_polygon);
-        }
-        for s in 0..4 {
-            if br.active[s] && !br.fixed[s] {
-                // An element without stress (on the elastic far field) carries only what the
-                // rock pushes: held to the polygons' scale.
-                let load = if br.stress[s] > 0.0 { br.load(s, 1.0, p.thickness) } else { force_scale };
-                let r = br.force[s].abs() / load;
-                if r > m.border_imbalance {
-                    (m.border_imbalance, m.worst_border) = (r, Some(s));
-                }
-            }
-        }
-        let border_lag = strain_lag(m.border_imbalance, m.criticality);
-        if border_lag > m.strain_lag {
-            (m.strain_lag, m.lagging_polygon) = (border_lag, None);
-        }
-        m.imbalance = m.polygon_imbalance.max(m.border_imbalance);
-        m
-    }
-
-    /// The weight of each polygon's lag under `quasi_static_local_lag`: the largest criticality
-    /// of the intact beams it and its neighbours (across any beam, intact or broken: broken ones
-    /// still touch) hold — a lag next to a beam near its threshold loads that beam directly.
-    fn local_criticality(&self) -> Vec<f64> {
-        let beams = &self.model.beams;
-        let scale = crate::physics::breaking::Criticality::new(&self.model.params);
-        let mut own = vec![0.0f64; self.model.bodies.len()];
-        for beam in (0..beams.len()).filter(|&k| beams.intact[k]) {
-            let criticality = scale.of(beams, beam);
-            for end in [beams.body_i[beam], beams.body_j[beam]] {
-                own[end] = own[end].max(criticality);
-            }
-        }
-        let mut weight = own.clone();
-        for beam in 0..beams.len() {
-            let (i, j) = (beams.body_i[beam], beams.body_j[beam]);
-            let both = own[i].max(own[j]);
-            weight[i] = weight[i].max(both);
-            weight[j] = weight[j].max(both);
-        }
-        weight
-    }
-
-    /// Eq. (9) or (14) at the current fluid time, volume and lost volume.
-    fn update_pressure(&mut self) {
-        if self.state.phase == Phase::Running && self.fluid_active() {
-            let s = &self.state;
-            let pumped = s.pumped_volume(self.model.params.column_pump_rate);
-            self.state.pressure = pressure(&self.model.params, s.time, s.fracture_volume, s.lost_volume, pumped);
-            self.state.peak_pressure = self.state.peak_pressure.max(self.state.pressure);
-        }
-    }
-
     fn settled(&self) -> bool {
         let p = &self.model.params;
         let t = self.settle_stage_time();
@@ -614,48 +430,6 @@ impl Simulation {
     fn cement_at_mean_stress(&mut self) {
         self.cement_bonds();
         self.state.cement_steps = Some(self.state.settle_steps);
-    }
-
-    /// t = 0: removes the polygon nearest the hole point with its beams and wets its sides.
-    fn start_fluid(&mut self) -> Result<()> {
-        if self.state.phase == Phase::Settling && self.model.params.bond_rest_state == BondRestState::Settled {
-            self.cement_bonds();
-        }
-        self.state.phase = Phase::Running;
-        let m = &mut self.model;
-        m.borders.engage_far_field();
-        if m.params.fluid_model == FluidModel::None {
-            return Ok(());
-        }
-        let hole = hole_polygon(m)?;
-        if on_domain_edge(m, hole) {
-            return Err(DemError::FluidRegion(format!(
-                "the polygon nearest the hole point ({hole}) lies on the domain edge after settling: the fluid would \
-                 leave the domain at once"
-            )));
-        }
-        m.bodies.active[hole] = false;
-        m.bodies.velocity[hole] = Vec2::ZERO;
-        m.bodies.angular_velocity[hole] = 0.0;
-        for b in 0..m.beams.len() {
-            if m.beams.body_i[b] == hole || m.beams.body_j[b] == hole {
-                m.beams.intact[b] = false;
-                m.beams.removed[b] = true;
-            }
-        }
-        self.region = FluidRegion::start(&m.topology, &m.bodies, hole, m.params.fluid_outline);
-        // Beams broken while settling (or cut before t = 0) that touch the hole take the fluid now.
-        self.region.spread(&m.topology, &m.bodies, &m.beams);
-        self.region.walk(&m.topology, &m.bodies);
-        self.region.initial_area = self.region.area;
-        self.state.fracture_volume = 0.0;
-        self.state.pressure = pressure(&m.params, 0.0, 0.0, 0.0, 0.0);
-        self.state.peak_pressure = self.state.pressure;
-        self.seal_well()?;
-        // The hole's neighbours lost their partner: rebuild the neighbour list.
-        self.neighbors = NeighborList::new(self.neighbors.skin);
-        self.state.forces_stale = true;
-        Ok(())
     }
 
     fn apply_stop_rules(&mut self) {
@@ -698,36 +472,6 @@ impl Simulation {
             && !self.state.breakdown_unknown
     }
 
-    /// Pre-cuts a crack along the segment `a`-`b`: removes (without logging a break) every
-    /// intact beam whose line of centres crosses the segment — the beams a crack along that line
-    /// would break — and lets the fluid into the cut where it touches the fluid region.
-    /// Returns how many beams were cut.
-    pub fn cut(&mut self, a: Vec2, b: Vec2) -> usize {
-        let m = &mut self.model;
-        let mut cut = 0;
-        for k in 0..m.beams.len() {
-            if !m.beams.intact[k] {
-                continue;
-            }
-            let p = m.bodies.position[m.beams.body_i[k]];
-            let q = m.bodies.position[m.beams.body_j[k]];
-            if segments_cross(a, b, p, q) {
-                m.beams.intact[k] = false;
-                m.beams.removed[k] = true;
-                cut += 1;
-            }
-        }
-        if self.region.hole.is_some() {
-            self.region.spread(&m.topology, &m.bodies, &m.beams);
-            self.region.walk(&m.topology, &m.bodies);
-            self.state.fracture_volume = m.params.thickness * (self.region.area - self.region.initial_area);
-            // Re-rasterize the leak-off grid on the next step.
-            self.state.leakoff_loops.clear();
-        }
-        self.state.forces_stale = true;
-        cut
-    }
-
     // ----- read-outs -------------------------------------------------------------------
 
     /// Beam strain energy plus the overlap-energy estimate of the current positions (J).
@@ -748,99 +492,6 @@ impl Simulation {
         self.state.forces_stale = true;
     }
 
-    /// The fluid loops as point lists (first = the one through the hole's first side).
-    pub fn fracture_loops(&self) -> Vec<Vec<Vec2>> {
-        self.region.loop_points(&self.model.topology, &self.model.bodies)
-    }
-
-    /// Pore pressure per leak-off node (Pa) and the grid, when leak-off is on. The nodes of a
-    /// sealed well's wall hold no pore fluid; they report the well's pressure (drawn as part of
-    /// the well on the map).
-    pub fn pore_pressure(&self) -> Option<(Vec<f64>, crate::fluid::leakoff::Grid)> {
-        let solver = self.leakoff.as_ref()?;
-        if self.state.leakoff_loops.is_empty() {
-            return None;
-        }
-        let p = &self.model.params;
-        let dp = self.state.pressure - p.reservoir_pressure;
-        let mut field: Vec<f64> = if self.state.pore_excess.is_empty() {
-            solver.unit_field().iter().map(|u| p.reservoir_pressure + dp * u).collect()
-        } else {
-            let fluid = solver.fluid_mask();
-            self.state.pore_excess.iter().zip(fluid).map(|(&w, &f)| p.reservoir_pressure + if f { dp } else { w }).collect()
-        };
-        // The same expression as the open fluid nodes', so the well and its wall agree to the bit.
-        for (value, &sealed) in field.iter_mut().zip(solver.sealed_mask()) {
-            if sealed {
-                *value = p.reservoir_pressure + dp;
-            }
-        }
-        Some((field, solver.grid()))
-    }
-
-    /// Seals the well's wall on the leak-off grid when `well_wall = "sealed"`: the outline of the
-    /// polygon removed at t = 0, which stays where it was cut (docs/MODEL.md §9).
-    fn seal_well(&mut self) -> Result<()> {
-        if self.model.params.well_wall != WellWall::Sealed {
-            return Ok(());
-        }
-        if let (Some(solver), Some(hole)) = (self.leakoff.as_mut(), self.region.hole) {
-            solver.seal(self.model.bodies.vertices(hole))?;
-        }
-        Ok(())
-    }
-
-    /// Restores the leak-off solver from the loops it was last rasterized from.
-    pub(crate) fn refresh_leakoff(&mut self) -> Result<()> {
-        self.seal_well()?;
-        if let Some(solver) = self.leakoff.as_mut() {
-            if !self.state.leakoff_loops.is_empty() {
-                solver.update(&self.state.leakoff_loops)?;
-                self.state.conductance = solver.conductance();
-            }
-        }
-        Ok(())
-    }
-
-    /// Numeric factorizations of the leak-off problem so far (each change of the fluid's grid
-    /// nodes costs one; 0 without leak-off). Not checkpointed: it counts this process's.
-    pub fn leakoff_factorizations(&self) -> usize {
-        self.leakoff.as_ref().map_or(0, |solver| solver.factorizations())
-    }
-
-    /// Volume injected so far: q t for the injection model, what the pump put into the column
-    /// for the column law (docs/MODEL.md §9a), 0 otherwise.
-    pub fn injected_volume(&self) -> f64 {
-        match self.model.params.fluid_model {
-            FluidModel::Injection => self.model.params.injection_rate * self.state.time,
-            FluidModel::Column => self.state.pumped_volume(self.model.params.column_pump_rate),
-            _ => 0.0,
-        }
-    }
-}
-
-/// The present polygon nearest the hole point (the domain centre by default): the one removed at
-/// t = 0. Ties go to the lower index.
-fn hole_polygon(m: &Model) -> Result<usize> {
-    let d = m.tessellation.domain;
-    let target = match m.params.hole {
-        Some([x, y]) => Vec2::new(x, y),
-        None => Vec2::new(0.5 * (d[0] + d[2]), 0.5 * (d[1] + d[3])),
-    };
-    (0..m.bodies.len())
-        .filter(|&i| m.bodies.active[i])
-        .min_by(|&a, &b| {
-            let da = (m.bodies.position[a] - target).norm2();
-            let db = (m.bodies.position[b] - target).norm2();
-            da.total_cmp(&db).then(a.cmp(&b))
-        })
-        .ok_or_else(|| DemError::Geometry("no polygon to remove for the hole".into()))
-}
-
-/// Whether polygon `i` has a side on the domain edge (the fluid region's walk cannot close
-/// around a hole open to the outside).
-fn on_domain_edge(m: &Model, i: usize) -> bool {
-    m.tessellation.edge_labels[i].iter().any(|l| matches!(l, crate::geometry::voronoi::SideLabel::Border(_)))
 }
 
 /// One rayon pool per process, sized by `rayon::current_num_threads()` when first needed (and
