@@ -124,6 +124,34 @@ def test_static_fatigue_breaks_a_held_beam_after_the_charles_time():
     assert np.all(calm._sim.beams()["fatigue_damage"] == 0.0)
 
 
+def test_equilibrium_waits_for_a_fatigue_break_due_before_the_end():
+    """With fatigue a steady window is no equilibrium while a fatigue break falls due before
+    t_end (docs/MODEL.md §3a): the held hole, whose pressure never changes, stops by the
+    equilibrium rule after one window without fatigue, only after its first fatigue break with
+    a Charles time inside the run, and after one window again when that time lies past t_end."""
+    calm = hf.Simulation(_held_hole(t_end=1.0))
+    calm._sim.step(10**6, until=1.0)
+    c, n, charles_time = _largest_criticality(calm), 30.0, 3.0
+    fatigue = dict(fatigue_time=charles_time * c**n, fatigue_exponent=n, fatigue_onset=0.5)
+    steady = dict(stop_at_equilibrium=True, equilibrium_window=0.5, record_every=0.1)
+
+    def run(**over):
+        sim = hf.Simulation(_held_hole(**steady, **over))
+        res = sim.run(snapshot_every=None, checkpoint_every=None)
+        return sim, res
+
+    plain, _ = run(t_end=10.0)
+    assert plain.stop_reason == "equilibrium" and plain.time < 1.0 and plain.n_broken == 0
+    creeping, res = run(t_end=10.0, **fatigue)
+    first = float(res.events["time"].min())
+    assert charles_time <= first < 1.05 * charles_time
+    # Not stopped before the break (the crack it starts then runs to the edge of this small rock).
+    assert creeping.time > first
+    # Due only after the end: nothing to wait for.
+    short, _ = run(t_end=0.8 * charles_time, **fatigue)
+    assert short.stop_reason == "equilibrium" and short.time < 1.0 and short.n_broken == 0
+
+
 # ------------------------------------------------------------------ bonds formed when settled
 def _stressed(bond_rest_state: str, **over) -> hf.Simulation:
     cfg = hf.scenario("fig8c").replace(

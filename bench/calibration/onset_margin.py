@@ -68,6 +68,8 @@ print(
             seed=seed,
             stop=res.stop_reason,
             p_MPa=round(sim.pressure / 1e6, 3),
+            t_stop_s=round(sim.time, 2),
+            last_break_s=round(float(res.events["time"].max()), 2) if len(res.events) else None,
             broken=int(sim.n_broken),
             pump_start_s=sim.pump_start_time,
             breakdown=None if sim.breakdown is None else dict(

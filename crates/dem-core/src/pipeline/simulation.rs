@@ -447,7 +447,9 @@ impl Simulation {
         };
         let (beams, params) = (&self.model.beams, &self.model.params);
         let criticality = || crate::physics::breaking::criticality(beams, params);
-        match stop_rules::check(params, &inputs, &mut self.state.equilibrium_samples, criticality) {
+        let time_left = params.t_end - self.state.time;
+        let fatigue_break_due = || fatigue_horizon(beams, params) < time_left;
+        match stop_rules::check(params, &inputs, &mut self.state.equilibrium_samples, criticality, fatigue_break_due) {
             Some(StopReason::Equilibrium) if self.pump_may_start() => {
                 // The column's p0 did not break this rock: pump it up from here (docs/MODEL.md §9a).
                 self.state.pump_start = Some(self.state.time);

@@ -50,12 +50,16 @@ pub struct EquilibriumSample {
 
 /// The first rule that fires, in the order breakthrough, target volume, end time, equilibrium.
 /// `samples` is the equilibrium detector's memory, oldest first; `criticality` gives the rock's
-/// largest beam criticality, asked for only when a quasi-static sample is taken.
+/// largest beam criticality, asked for only when a quasi-static sample is taken;
+/// `fatigue_break_due` whether a static-fatigue break falls due before `t_end` at the current
+/// strains, asked for only when the window is otherwise steady: such a rock still creeps and is
+/// not at equilibrium (docs/MODEL.md §3a).
 pub fn check(
     params: &Params,
     s: &StopInputs,
     samples: &mut Vec<EquilibriumSample>,
     criticality: impl FnOnce() -> f64,
+    fatigue_break_due: impl FnOnce() -> bool,
 ) -> Option<StopReason> {
     if s.fluid_active && params.stop_at_breakthrough && s.breakthrough {
         Some(StopReason::Breakthrough)
@@ -63,7 +67,7 @@ pub fn check(
         Some(StopReason::TargetVolume)
     } else if s.time >= params.t_end - 0.5 * params.dt {
         Some(StopReason::EndTime)
-    } else if params.stop_at_equilibrium && !s.pumping && at_equilibrium(params, s, samples, criticality) {
+    } else if params.stop_at_equilibrium && !s.pumping && at_equilibrium(params, s, samples, criticality) && !fatigue_break_due() {
         Some(StopReason::Equilibrium)
     } else {
         None
@@ -127,7 +131,7 @@ mod tests {
             let t = k as f64 * 0.1;
             // A break at t = 5 s restarts the window: equilibrium no earlier than t = 15 s.
             let n = if t < 5.0 { 0 } else { 1 };
-            if check(&p, &inputs(t, 13e6, n), &mut samples, || 0.5) == Some(StopReason::Equilibrium) {
+            if check(&p, &inputs(t, 13e6, n), &mut samples, || 0.5, || false) == Some(StopReason::Equilibrium) {
                 fired = Some(t);
                 break;
             }
@@ -142,7 +146,7 @@ mod tests {
         let p = Params { stop_at_equilibrium: true, equilibrium_window: 10.0, loading, ..Params::default() };
         let mut samples = Vec::new();
         (0..400).map(|k| k as f64 * 0.1).find(|&t| {
-            check(&p, &inputs(t, 13e6, 0), &mut samples, || c(t)) == Some(StopReason::Equilibrium)
+            check(&p, &inputs(t, 13e6, 0), &mut samples, || c(t), || false) == Some(StopReason::Equilibrium)
         })
     }
 
@@ -165,10 +169,21 @@ mod tests {
         let old = EquilibriumSample { time: 0.0, pressure: 13e6, n_broken: 0, criticality: f64::INFINITY };
         let mut samples = vec![old];
         let fired = (1..400).map(|k| k as f64 * 0.1).find(|&t| {
-            check(&p, &inputs(t, 13e6, 0), &mut samples, || 0.5) == Some(StopReason::Equilibrium)
+            check(&p, &inputs(t, 13e6, 0), &mut samples, || 0.5, || false) == Some(StopReason::Equilibrium)
         });
         // Once the old sample has left the window (t >= 10.5 s, the next sample after 10 s).
         assert!(fired.is_some_and(|t| (10.5..11.0).contains(&t)), "fired at {fired:?}");
+    }
+
+    #[test]
+    fn equilibrium_waits_while_a_fatigue_break_falls_due() {
+        let p = Params { stop_at_equilibrium: true, equilibrium_window: 10.0, ..Params::default() };
+        let mut samples = Vec::new();
+        // A steady window from t = 10 s on, but a fatigue break is due until t = 25 s.
+        let fired = (0..400).map(|k| k as f64 * 0.1).find(|&t| {
+            check(&p, &inputs(t, 13e6, 0), &mut samples, || 0.5, || t < 25.0) == Some(StopReason::Equilibrium)
+        });
+        assert!(fired.is_some_and(|t| (25.0..25.6).contains(&t)), "fired at {fired:?}");
     }
 
     #[test]
@@ -177,10 +192,10 @@ mod tests {
         let mut s = inputs(2.0, 1e6, 0);
         s.breakthrough = true;
         s.fracture_volume = 3.0;
-        assert_eq!(check(&p, &s, &mut Vec::new(), || 0.0), Some(StopReason::Breakthrough));
+        assert_eq!(check(&p, &s, &mut Vec::new(), || 0.0, || false), Some(StopReason::Breakthrough));
         s.breakthrough = false;
-        assert_eq!(check(&p, &s, &mut Vec::new(), || 0.0), Some(StopReason::TargetVolume));
+        assert_eq!(check(&p, &s, &mut Vec::new(), || 0.0, || false), Some(StopReason::TargetVolume));
         s.fracture_volume = 0.0;
-        assert_eq!(check(&p, &s, &mut Vec::new(), || 0.0), Some(StopReason::EndTime));
+        assert_eq!(check(&p, &s, &mut Vec::new(), || 0.0, || false), Some(StopReason::EndTime));
     }
 }
