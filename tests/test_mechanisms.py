@@ -88,9 +88,9 @@ def test_weak_beams_break_first_under_the_same_load():
 def _held_hole(**over) -> hf.Config:
     """An 8x8 rock of Table I's stiffness with a hole held at 16 MPa, thresholds 1e-3: at rest its
     most critical beam sits at ~0.77 of Eq. (4), so nothing breaks without fatigue."""
-    return table_i(hf.scenario("quick")).replace(nx=8, ny=8, fluid_model="constant", p0=16e6, damping=5e6,
-                                                 threshold_tensile=1e-3, threshold_shear=1e-3, threshold_angle=1e-3,
-                                                 loading="quasi_static", quasi_static_sync_every=0.05, **over)
+    held = dict(nx=8, ny=8, fluid_model="constant", p0=16e6, damping=5e6, threshold_tensile=1e-3,
+                threshold_shear=1e-3, threshold_angle=1e-3, loading="quasi_static", quasi_static_sync_every=0.05)
+    return table_i(hf.scenario("quick")).replace(**{**held, **over})
 
 
 def _largest_criticality(sim: hf.Simulation) -> float:
@@ -145,11 +145,32 @@ def test_equilibrium_waits_for_a_fatigue_break_due_before_the_end():
     creeping, res = run(t_end=10.0, **fatigue)
     first = float(res.events["time"].min())
     assert charles_time <= first < 1.05 * charles_time
-    # Not stopped before the break (the crack it starts then runs to the edge of this small rock).
-    assert creeping.time > first
+    # Not stopped by the equilibrium rule: the crack the break starts runs to this small rock's edge.
+    assert creeping.stop_reason == "breakthrough" and creeping.time > first
     # Due only after the end: nothing to wait for.
     short, _ = run(t_end=0.8 * charles_time, **fatigue)
     assert short.stop_reason == "equilibrium" and short.time < 1.0 and short.n_broken == 0
+
+
+def test_the_column_pump_waits_for_a_fatigue_break_due():
+    """The column pump starts on the equilibrium rule (docs/MODEL.md §9a), so it too waits for a
+    fatigue break due in the run: the held hole as a column pumps after one window without
+    fatigue, and with a Charles time inside the run breaks by fatigue before any pumping."""
+    calm = hf.Simulation(_held_hole(t_end=1.0))
+    calm._sim.step(10**6, until=1.0)
+    c, n, charles_time = _largest_criticality(calm), 30.0, 3.0
+    column = dict(fluid_model="column", column_pump_rate=1e-4, stop_at_equilibrium=True, equilibrium_window=0.5,
+                  record_every=0.1, t_end=10.0)
+    plain = hf.Simulation(_held_hole(**column))
+    plain.run(snapshot_every=None, checkpoint_every=None)
+    assert plain.pump_start_time is not None and plain.pump_start_time < 1.0
+    creeping = hf.Simulation(_held_hole(**column, fatigue_time=charles_time * c**n, fatigue_exponent=n,
+                                        fatigue_onset=0.5))
+    res = creeping.run(snapshot_every=None, checkpoint_every=None)
+    # The column's pressure sags a little as the hole opens: the break comes near, not at, 3 s.
+    first = float(res.events["time"].min())
+    assert charles_time <= first < 1.2 * charles_time
+    assert creeping.pump_start_time is None or creeping.pump_start_time > first
 
 
 # ------------------------------------------------------------------ bonds formed when settled

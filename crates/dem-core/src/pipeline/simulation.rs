@@ -447,7 +447,9 @@ impl Simulation {
         };
         let (beams, params) = (&self.model.beams, &self.model.params);
         let criticality = || crate::physics::breaking::criticality(beams, params);
-        let time_left = params.t_end - self.state.time;
+        // A break due in the run's last steps would not be taken (it breaks in the next step's
+        // breaking stage): not waited for.
+        let time_left = params.t_end - self.state.time - 1.5 * params.dt;
         let fatigue_break_due = || fatigue_horizon(beams, params) < time_left;
         match stop_rules::check(params, &inputs, &mut self.state.equilibrium_samples, criticality, fatigue_break_due) {
             Some(StopReason::Equilibrium) if self.pump_may_start() => {
