@@ -3,6 +3,7 @@ fatigue, bonds formed in the settled packing, and the quasi-static fluid clock (
 §2a, §3, §3a, §11)."""
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -101,6 +102,19 @@ def _largest_criticality(sim: hf.Simulation) -> float:
     return float(ratios[b["intact"] & ~b["removed"]].max())
 
 
+@functools.lru_cache(maxsize=None)
+def _held_criticality() -> float:
+    """The held hole's largest criticality at rest (t = 1 s), without fatigue."""
+    calm = hf.Simulation(_held_hole(t_end=1.0))
+    calm._sim.step(10**6, until=1.0)
+    return _largest_criticality(calm)
+
+
+def _fatigue(charles_time: float, n: float = 30.0) -> dict:
+    """Fatigue keys under which the held hole's most critical beam breaks after `charles_time` s."""
+    return dict(fatigue_time=charles_time * _held_criticality()**n, fatigue_exponent=n, fatigue_onset=0.5)
+
+
 def test_static_fatigue_breaks_a_held_beam_after_the_charles_time():
     """Held below Eq. (4), a beam at criticality c breaks by fatigue after tau0 c^-n (Charles' law,
     docs/MODEL.md §3a): the first break of the held hole comes at the time predicted from the
@@ -129,10 +143,8 @@ def test_equilibrium_waits_for_a_fatigue_break_due_before_the_end():
     t_end (docs/MODEL.md §3a): the held hole, whose pressure never changes, stops by the
     equilibrium rule after one window without fatigue, only after its first fatigue break with
     a Charles time inside the run, and after one window again when that time lies past t_end."""
-    calm = hf.Simulation(_held_hole(t_end=1.0))
-    calm._sim.step(10**6, until=1.0)
-    c, n, charles_time = _largest_criticality(calm), 30.0, 3.0
-    fatigue = dict(fatigue_time=charles_time * c**n, fatigue_exponent=n, fatigue_onset=0.5)
+    charles_time = 3.0
+    fatigue = _fatigue(charles_time)
     steady = dict(stop_at_equilibrium=True, equilibrium_window=0.5, record_every=0.1)
 
     def run(**over):
@@ -156,16 +168,13 @@ def test_the_column_pump_waits_for_a_fatigue_break_due():
     """The column pump starts on the equilibrium rule (docs/MODEL.md §9a), so it too waits for a
     fatigue break due in the run: the held hole as a column pumps after one window without
     fatigue, and with a Charles time inside the run breaks by fatigue before any pumping."""
-    calm = hf.Simulation(_held_hole(t_end=1.0))
-    calm._sim.step(10**6, until=1.0)
-    c, n, charles_time = _largest_criticality(calm), 30.0, 3.0
+    charles_time = 3.0
     column = dict(fluid_model="column", column_pump_rate=1e-4, stop_at_equilibrium=True, equilibrium_window=0.5,
                   record_every=0.1, t_end=10.0)
     plain = hf.Simulation(_held_hole(**column))
     plain.run(snapshot_every=None, checkpoint_every=None)
     assert plain.pump_start_time is not None and plain.pump_start_time < 1.0
-    creeping = hf.Simulation(_held_hole(**column, fatigue_time=charles_time * c**n, fatigue_exponent=n,
-                                        fatigue_onset=0.5))
+    creeping = hf.Simulation(_held_hole(**column, **_fatigue(charles_time)))
     res = creeping.run(snapshot_every=None, checkpoint_every=None)
     # The column's pressure sags a little as the hole opens: the break comes near, not at, 3 s.
     first = float(res.events["time"].min())
