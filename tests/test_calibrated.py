@@ -13,7 +13,9 @@ import hydrofrac as hf
 CALIBRATED = ["fig4-cal", "fig7-cal", "fig8a-cal", "fig8b-cal", "fig8c-cal", "fig9-cal", "fig11-cal"]
 ROCK_KEYS = ["young_modulus", "shear_modulus", "granular_modulus", "damping", "threshold_tensile",
              "threshold_shear", "threshold_angle", "threshold_distribution", "bond_rest_state",
-             "density", "thickness", "cell", "contact_law", "contact_friction", "contact_shear_ratio", "loading"]
+             "density", "thickness", "cell", "contact_law", "contact_friction", "contact_shear_ratio", "loading",
+             "fatigue_time", "fatigue_exponent", "fatigue_onset"]
+FATIGUE_KEYS = ["fatigue_time", "fatigue_exponent", "fatigue_onset"]
 
 
 def test_every_calibrated_scenario_uses_one_rock():
@@ -31,8 +33,17 @@ def test_every_calibrated_scenario_uses_one_rock():
     stiff = rocks["fig11-cal"]
     for key in ["young_modulus", "shear_modulus", "granular_modulus"]:
         assert stiff[key] == getattr(table_i, key), key
+    # Static fatigue in the injection only (in Fig. 7 the same law lets the arrested crack creep
+    # to 7.4 MPa, docs/CALIBRATION.md "Fig. 11: static fatigue for the cracking stage"). Its
+    # instantaneous strength is the others' times Charles' factor for a breakdown at 860 s on a
+    # linear ramp, (t_b / (tau0 (n + 1)))^(1/n): the ramp breaks it at the others' strength.
+    assert all(first[key] == getattr(table_i, key) for key in FATIGUE_KEYS) and first["fatigue_time"] == 0.0
+    tau0, n = stiff["fatigue_time"], stiff["fatigue_exponent"]
+    assert tau0 > 0 and 10 <= n <= 60 and 0 < stiff["fatigue_onset"] < 1  # rock's stress-corrosion indices
+    charles = (860.0 / (tau0 * (n + 1))) ** (1 / n)
     for mode in ["threshold_tensile", "threshold_shear", "threshold_angle"]:
-        assert stiff["young_modulus"] * stiff[mode] == pytest.approx(first["young_modulus"] * first[mode]), mode
+        assert stiff["young_modulus"] * stiff[mode] == pytest.approx(
+            charles * first["young_modulus"] * first[mode], rel=1e-3), mode
     assert stiff["damping"] / np.sqrt(stiff["young_modulus"]) == pytest.approx(
         first["damping"] / np.sqrt(first["young_modulus"]), rel=1e-3)
     # Frictionless, as Table I: with mu = 0.6 the sealed well's breakdown moves from 827 s to
@@ -40,7 +51,7 @@ def test_every_calibrated_scenario_uses_one_rock():
     assert stiff["contact_friction"] == 0.0
     same = [k for k in ROCK_KEYS if k not in ("young_modulus", "shear_modulus", "granular_modulus", "damping",
                                               "threshold_tensile", "threshold_shear", "threshold_angle",
-                                              "contact_friction")]
+                                              "contact_friction", *FATIGUE_KEYS)]
     assert {k: stiff[k] for k in same} == {k: first[k] for k in same}
     # The faithful scenarios keep Table I.
     for name in ["fig4", "fig7", "fig8a", "fig8b", "fig8c", "fig9", "fig11"]:
@@ -54,12 +65,19 @@ def test_every_calibrated_scenario_uses_one_rock():
     assert first["contact_friction"] == 0.6 and table_i.contact_friction == 0.0
 
 
+def _faster_injection(factor: float, **over) -> hf.Config:
+    """fig11-cal with the injection `factor` x faster and its static fatigue as much faster
+    (tau0 / factor): the same ramp and creep, in time divided by `factor`."""
+    cfg = hf.scenario("fig11-cal")
+    return cfg.replace(injection_rate=cfg.injection_rate * factor, fatigue_time=cfg.fatigue_time / factor, **over)
+
+
 @functools.lru_cache(maxsize=None)
 def _scaled_injection(loading: str):
     """fig11-cal scaled down: 10x10, injection 50x faster (breakdown after ~15 s instead of
     ~860 s), coarser leak-off grid; run once per loading for the tests that share it."""
-    cfg = hf.scenario("fig11-cal").replace(nx=10, ny=10, injection_rate=0.0069 * 50, t_end=24.0,
-                                           leakoff_spacing=2.0, loading=loading, quasi_static_sync_every=0.1)
+    cfg = _faster_injection(50, nx=10, ny=10, t_end=24.0, leakoff_spacing=2.0, loading=loading,
+                            quasi_static_sync_every=0.1)
     sim = hf.Simulation(cfg)
     res = sim.run(record_every=0.1, snapshot_every=None, checkpoint_every=None)
     return cfg, sim, res
@@ -76,10 +94,10 @@ def _injection(loading: str) -> tuple[float, float, int, float, int]:
 def test_quasi_static_reproduces_the_dynamic_injection():
     """The quasi-static loading against the dynamic reference on the same rock and injection:
     breakdown time and peak pressure within 3 %, final fracture area and broken beams within
-    10 % (measured on this rock, fig11-cal's, with its tolerance 5e-4, the whole sides' outline,
-    the sealed well and the steady leak-off: +0.03 %, +0.0005 %, 44 vs 44 beams, +0.00003 %; at
-    8e-4 and 1e-3 the bursts of this stiff rock broke 50, at the default 5e-3 more; at 12x12 and
-    the paper's rate x 2, docs/PERFORMANCE.md)."""
+    10 % (measured on this rock, fig11-cal's, with its static fatigue and tolerance 3e-4, the
+    whole sides' outline, the sealed well and the steady leak-off: +0.03 %, +0.002 %, 41 vs 41
+    beams, -0.0008 %; at 5e-4 37 beams; without the fatigue 5e-4 broke 44 of 44 and 8e-4 and
+    1e-3 50; at 12x12 and the paper's rate x 2, and at full size, docs/PERFORMANCE.md)."""
     dyn = _injection("dynamic")
     qs = _injection("quasi_static")
     assert dyn[2] >= 5, "the reference must fracture"
@@ -87,8 +105,8 @@ def test_quasi_static_reproduces_the_dynamic_injection():
     assert qs[1] == pytest.approx(dyn[1], rel=0.03)
     assert qs[2] == pytest.approx(dyn[2], rel=0.10, abs=1)
     assert qs[3] == pytest.approx(dyn[3], rel=0.10)
-    # A ramp 50x the paper's leaves little quiet time: the gain in steps is small here (1.6x:
-    # 152,784 vs 240,000 steps); at the paper's rate x 2 it is far larger (12x12, docs/PERFORMANCE.md).
+    # A ramp 50x the paper's leaves little quiet time: the gain in steps is small here (1.5x:
+    # 156,911 vs 240,000 steps); at the paper's rate x 2 it is far larger (12x12, docs/PERFORMANCE.md).
     assert qs[4] < 0.75 * dyn[4]
 
 
@@ -110,15 +128,16 @@ def test_injection_efficiency_is_the_stored_volume():
 
 
 def test_injection_has_the_three_stages_of_fig_11():
-    """fig11-cal at 10x10 with the injection 4x faster (t_end 650 s for the paper's 2600 s):
-    stage 1 a linear, lossless ramp (slope rho_f g q / S of the sealed well, Eq. 14), stage 2
-    the cracking, stage 3 a pressure that stays within 5 % of its final level, without a break,
-    over the last fifth of the run or more, with the lost rate at q (measured: breakdown
-    213.9 s, i.e. 856 s at the paper's rate; cracking to 285.6 s; stable from 495 s; 1.04 q)."""
+    """fig11-cal at 10x10 with the injection and the fatigue 4x faster (t_end 650 s for the
+    paper's 2600 s): stage 1 a linear, lossless ramp (slope rho_f g q / S of the sealed well,
+    Eq. 14), stage 2 the cracking, in steps, stage 3 a pressure that stays within 5 % of its
+    final level, without a break, over the last 15 % of the run or more, with the lost rate at
+    q (measured: breakdown 214.2 s, i.e. 857 s at the paper's rate; 62 beams in 31 of the 2.5-s
+    bins, none with more than 7; the last at 370 s; stable from 526 s; without the fatigue, at
+    the thresholds that break at the same pressure, 36 beams in 6 bins, 18 in one)."""
     from hydrofrac import analysis
 
-    cfg = hf.scenario("fig11-cal").replace(nx=10, ny=10, injection_rate=0.0069 * 4, t_end=650.0,
-                                           leakoff_spacing=2.0, quasi_static_sync_every=1.25)
+    cfg = _faster_injection(4, nx=10, ny=10, t_end=650.0, leakoff_spacing=2.0, quasi_static_sync_every=1.25)
     res = hf.Simulation(cfg).run(record_every=1.25, snapshot_every=None, checkpoint_every=None)
     st, h = analysis.stages(res), analysis.fluid_history(res)
     t, p = h["t"].to_numpy(), h["p"].to_numpy()
@@ -128,7 +147,11 @@ def test_injection_has_the_three_stages_of_fig_11():
     assert h["V_lost"][ramp].max() == 0.0  # the sealed well loses nothing before the fracture
     breaks = res.events["time"].to_numpy()
     assert len(breaks) >= 10 and st.t_break < breaks.max() <= st.t_stable  # stage 2: the cracking
-    assert st.t_stable <= 0.8 * st.t_end and st.p_peak > 1.2 * st.p_equilibrium
+    # In steps, not one burst: breaks in many 2.5-s bins (10 s at the paper's rate), none with a
+    # quarter of the beams.
+    _, per_bin = np.unique(np.floor(breaks / 2.5), return_counts=True)
+    assert len(per_bin) >= 15 and per_bin.max() < 0.25 * len(breaks)
+    assert st.t_stable <= 0.85 * st.t_end and st.p_peak > 1.2 * st.p_equilibrium
     assert h["q_lost"].iloc[-1] == pytest.approx(cfg.injection_rate, rel=0.1)
 
 

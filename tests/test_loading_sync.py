@@ -2,8 +2,8 @@
 
 The quasi-static clock lands on the multiples of ``quasi_static_sync_every`` and on ``t_end``
 alone (docs/MODEL.md §11); records, snapshots and the ``until`` of a run call are taken at the
-first step at or after their time. The run is fig11-cal scaled down (6x6, the injection 50x
-faster): the clock speeds up during the ramp and 17 beams break after it, so the breaking (the
+first step at or after their time. The run is fig11-cal scaled down (6x6, the injection and its fatigue 50x
+faster): the clock speeds up during the ramp and 12 beams break after it, so the breaking (the
 part most sensitive to the step sequence) is compared too.
 """
 import numpy as np
@@ -21,10 +21,10 @@ def _final(sim: hf.Simulation) -> tuple:
 def _config(**over) -> hf.Config:
     # The landings do not depend on the clock's force tolerance: 1e-3 (fig11-cal's until the
     # whole sides' outline, 5e-4 now) keeps the module's many runs at half the steps.
-    return hf.scenario("fig11-cal").replace(nx=6, ny=6, injection_rate=0.0069 * 50, t_end=24.0,
-                                            leakoff_spacing=2.0, quasi_static_sync_every=0.1,
-                                            quasi_static_force_tolerance=1e-3, record_every=0.1,
-                                            **over)
+    base = hf.scenario("fig11-cal")  # 50x faster: the injection and its static fatigue
+    return base.replace(nx=6, ny=6, injection_rate=base.injection_rate * 50, fatigue_time=base.fatigue_time / 50,
+                        t_end=24.0, leakoff_spacing=2.0, quasi_static_sync_every=0.1,
+                        quasi_static_force_tolerance=1e-3, record_every=0.1, **over)
 
 
 @pytest.fixture(scope="module")
@@ -68,13 +68,14 @@ def test_a_run_stopped_and_continued_at_odd_times_changes_no_bit(reference):
 
 
 def test_the_sync_interval_is_a_parameter_of_the_run(reference):
-    """A coarser sync interval lets the clock take longer steps: another step sequence (the
-    key is not ignored), recorded on its own landings."""
+    """A sync interval below the clock's longest step (1000 dt = 0.1 s) makes the clock land
+    more often, in more steps: another step sequence (the key is not ignored). (Coarser than the
+    reference's 0.1 s it may change nothing: the clock's steps of 0.1 s land on its multiples.)"""
     sim, _ = reference
-    coarse = hf.Simulation(_config().replace(quasi_static_sync_every=1.0))
-    coarse.run(snapshot_every=None, checkpoint_every=None)
-    assert coarse._sim.step_count != sim._sim.step_count
-    assert coarse._sim.time == pytest.approx(sim.config.t_end, abs=1e-12)
+    fine = hf.Simulation(_config().replace(quasi_static_sync_every=0.03))
+    fine.run(snapshot_every=None, checkpoint_every=None)
+    assert fine._sim.step_count > sim._sim.step_count
+    assert fine._sim.time == pytest.approx(sim.config.t_end, abs=1e-12)
 
 
 def test_bad_sync_interval_names_the_field():

@@ -23,8 +23,14 @@ print(json.dumps(overrides), f"wall {time.time() - start:.0f} s, steps {sim._sim
       f"q_lost/q {last['q_lost'] / sim.config.injection_rate:.2f}, p_end {last['p'] / 1e6:.1f} MPa")
 for metric in ("stages", "volume_power_law", "efficiency"):
     print("  ", metric, reproduce_metrics.METRICS[metric]([res]))
-breaks = np.unique(np.round(res.events["time"].to_numpy(), -1))
+break_times = np.sort(res.events["time"].to_numpy())
+breaks, per_bin = np.unique(np.round(break_times, -1), return_counts=True)
 print("   break times (10 s bins):", breaks.tolist()[:40], flush=True)
+if len(break_times):
+    # One burst or steps: the largest 10-s bin's share of the beams, and when 95 % had broken.
+    print(f"   largest bin {per_bin.max()} of {len(break_times)} beams at {breaks[per_bin.argmax()]:.0f} s; "
+          f"95 % broken by {break_times[int(np.ceil(0.95 * len(break_times))) - 1]:.0f} s; "
+          f"bins with a break {len(breaks)}", flush=True)
 history = res.history
 times = history["t"].to_numpy()
 for t in range(100, int(times[-1]) + 1, 100):
