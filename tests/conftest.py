@@ -273,3 +273,12 @@ def table_i(cfg):
 
     defaults = Config()
     return cfg.replace(**{k: getattr(defaults, k) for k in TABLE_I_ROCK})
+
+
+def faster_injection(factor: float, **over):
+    """fig11-cal with the injection `factor` x faster and its static fatigue as much faster
+    (tau0 / factor): the same ramp and creep, in time divided by `factor`."""
+    import hydrofrac as hf
+
+    cfg = hf.scenario("fig11-cal")
+    return cfg.replace(injection_rate=cfg.injection_rate * factor, fatigue_time=cfg.fatigue_time / factor, **over)

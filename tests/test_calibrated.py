@@ -9,13 +9,14 @@ import numpy as np
 import pytest
 
 import hydrofrac as hf
+from conftest import faster_injection
 
 CALIBRATED = ["fig4-cal", "fig7-cal", "fig8a-cal", "fig8b-cal", "fig8c-cal", "fig9-cal", "fig11-cal"]
+FATIGUE_KEYS = ["fatigue_time", "fatigue_exponent", "fatigue_onset"]
 ROCK_KEYS = ["young_modulus", "shear_modulus", "granular_modulus", "damping", "threshold_tensile",
              "threshold_shear", "threshold_angle", "threshold_distribution", "bond_rest_state",
              "density", "thickness", "cell", "contact_law", "contact_friction", "contact_shear_ratio", "loading",
-             "fatigue_time", "fatigue_exponent", "fatigue_onset"]
-FATIGUE_KEYS = ["fatigue_time", "fatigue_exponent", "fatigue_onset"]
+             *FATIGUE_KEYS]
 
 
 def test_every_calibrated_scenario_uses_one_rock():
@@ -65,18 +66,11 @@ def test_every_calibrated_scenario_uses_one_rock():
     assert first["contact_friction"] == 0.6 and table_i.contact_friction == 0.0
 
 
-def _faster_injection(factor: float, **over) -> hf.Config:
-    """fig11-cal with the injection `factor` x faster and its static fatigue as much faster
-    (tau0 / factor): the same ramp and creep, in time divided by `factor`."""
-    cfg = hf.scenario("fig11-cal")
-    return cfg.replace(injection_rate=cfg.injection_rate * factor, fatigue_time=cfg.fatigue_time / factor, **over)
-
-
 @functools.lru_cache(maxsize=None)
 def _scaled_injection(loading: str):
     """fig11-cal scaled down: 10x10, injection 50x faster (breakdown after ~15 s instead of
     ~860 s), coarser leak-off grid; run once per loading for the tests that share it."""
-    cfg = _faster_injection(50, nx=10, ny=10, t_end=24.0, leakoff_spacing=2.0, loading=loading,
+    cfg = faster_injection(50, nx=10, ny=10, t_end=24.0, leakoff_spacing=2.0, loading=loading,
                             quasi_static_sync_every=0.1)
     sim = hf.Simulation(cfg)
     res = sim.run(record_every=0.1, snapshot_every=None, checkpoint_every=None)
@@ -137,7 +131,7 @@ def test_injection_has_the_three_stages_of_fig_11():
     the thresholds that break at the same pressure, 36 beams in 6 bins, 18 in one)."""
     from hydrofrac import analysis
 
-    cfg = _faster_injection(4, nx=10, ny=10, t_end=650.0, leakoff_spacing=2.0, quasi_static_sync_every=1.25)
+    cfg = faster_injection(4, nx=10, ny=10, t_end=650.0, leakoff_spacing=2.0, quasi_static_sync_every=1.25)
     res = hf.Simulation(cfg).run(record_every=1.25, snapshot_every=None, checkpoint_every=None)
     st, h = analysis.stages(res), analysis.fluid_history(res)
     t, p = h["t"].to_numpy(), h["p"].to_numpy()

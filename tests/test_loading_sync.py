@@ -2,14 +2,15 @@
 
 The quasi-static clock lands on the multiples of ``quasi_static_sync_every`` and on ``t_end``
 alone (docs/MODEL.md §11); records, snapshots and the ``until`` of a run call are taken at the
-first step at or after their time. The run is fig11-cal scaled down (6x6, the injection and its fatigue 50x
-faster): the clock speeds up during the ramp and 12 beams break after it, so the breaking (the
+first step at or after their time. The run is fig11-cal scaled down (6x6, the injection and its
+fatigue 50x faster): the clock speeds up during the ramp and 12 beams break after it, so the breaking (the
 part most sensitive to the step sequence) is compared too.
 """
 import numpy as np
 import pytest
 
 import hydrofrac as hf
+from conftest import faster_injection
 
 
 def _final(sim: hf.Simulation) -> tuple:
@@ -20,11 +21,9 @@ def _final(sim: hf.Simulation) -> tuple:
 
 def _config(**over) -> hf.Config:
     # The landings do not depend on the clock's force tolerance: 1e-3 (fig11-cal's until the
-    # whole sides' outline, 5e-4 now) keeps the module's many runs at half the steps.
-    base = hf.scenario("fig11-cal")  # 50x faster: the injection and its static fatigue
-    return base.replace(nx=6, ny=6, injection_rate=base.injection_rate * 50, fatigue_time=base.fatigue_time / 50,
-                        t_end=24.0, leakoff_spacing=2.0, quasi_static_sync_every=0.1,
-                        quasi_static_force_tolerance=1e-3, record_every=0.1, **over)
+    # whole sides' outline, 3e-4 now) keeps the module's many runs at a fraction of the steps.
+    return faster_injection(50, nx=6, ny=6, t_end=24.0, leakoff_spacing=2.0, quasi_static_sync_every=0.1,
+                            quasi_static_force_tolerance=1e-3, record_every=0.1, **over)
 
 
 @pytest.fixture(scope="module")
