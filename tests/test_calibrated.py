@@ -88,10 +88,12 @@ def _injection(loading: str) -> tuple[float, float, int, float, int]:
 def test_quasi_static_reproduces_the_dynamic_injection():
     """The quasi-static loading against the dynamic reference on the same rock and injection:
     breakdown time and peak pressure within 3 %, final fracture area and broken beams within
-    10 % (measured on this rock, fig11-cal's, with its static fatigue and tolerance 3e-4, the
-    whole sides' outline, the sealed well and the steady leak-off: +0.03 %, +0.002 %, 41 vs 41
-    beams, -0.0008 %; at 5e-4 37 beams; without the fatigue 5e-4 broke 44 of 44 and 8e-4 and
-    1e-3 50; at 12x12 and the paper's rate x 2, and at full size, docs/PERFORMANCE.md)."""
+    10 % (measured on this rock, fig11-cal's, with its static fatigue, tolerance 3e-4 and the
+    damping 0.1 C near rest, the whole sides' outline, the sealed well and the steady
+    leak-off: +0.016 %, +0.001 %, 41 vs 41 beams, -0.0005 %; with the damping C throughout
+    +0.03 %, +0.002 %, 41, -0.0008 %; at 5e-4 37 beams; without the fatigue 5e-4
+    broke 44 of 44 and 8e-4 and 1e-3 50; at 12x12 and the paper's rate x 2, and at full size,
+    docs/PERFORMANCE.md)."""
     dyn = _injection("dynamic")
     qs = _injection("quasi_static")
     assert dyn[2] >= 5, "the reference must fracture"
@@ -99,9 +101,10 @@ def test_quasi_static_reproduces_the_dynamic_injection():
     assert qs[1] == pytest.approx(dyn[1], rel=0.03)
     assert qs[2] == pytest.approx(dyn[2], rel=0.10, abs=1)
     assert qs[3] == pytest.approx(dyn[3], rel=0.10)
-    # A ramp 50x the paper's leaves little quiet time: the gain in steps is small here (1.5x:
-    # 156,911 vs 240,000 steps); at the paper's rate x 2 it is far larger (12x12, docs/PERFORMANCE.md).
-    assert qs[4] < 0.75 * dyn[4]
+    # A ramp 50x the paper's leaves little quiet time: the gain in steps is smaller here (4.8x:
+    # 49,878 vs 240,000 steps; 1.5x with the damping C throughout); at the paper's rate x 2 it
+    # is far larger (12x12, docs/PERFORMANCE.md).
+    assert qs[4] < 0.5 * dyn[4]
 
 
 def test_injection_efficiency_is_the_stored_volume():
@@ -126,9 +129,10 @@ def test_injection_has_the_three_stages_of_fig_11():
     paper's 2600 s): stage 1 a linear, lossless ramp (slope rho_f g q / S of the sealed well,
     Eq. 14), stage 2 the cracking, in steps, stage 3 a pressure that stays within 5 % of its
     final level, without a break, over the last 15 % of the run or more, with the lost rate at
-    q (measured: breakdown 214.2 s, i.e. 857 s at the paper's rate; 62 beams in 31 of the 2.5-s
-    bins, none with more than 7; the last at 370 s; stable from 526 s; without the fatigue, at
-    the thresholds that break at the same pressure, 36 beams in 6 bins, 18 in one)."""
+    q (measured: breakdown 214.1 s, i.e. 856 s at the paper's rate; 62 beams in 31 of the 2.5-s
+    bins, none with more than 7; the last at 399 s; stable from 534 s; 108,798 steps, 329,834
+    with the damping C near rest too; without the fatigue, at the thresholds that break at the
+    same pressure, 36 beams in 6 bins, 18 in one)."""
     from hydrofrac import analysis
 
     cfg = faster_injection(4, nx=10, ny=10, t_end=650.0, leakoff_spacing=2.0, quasi_static_sync_every=1.25)

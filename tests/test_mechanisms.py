@@ -11,6 +11,7 @@ import pytest
 from scipy import stats
 
 import hydrofrac as hf
+from conftest import faster_injection
 from conftest import table_i
 
 
@@ -326,10 +327,46 @@ def test_quasi_static_follows_the_dynamic_ramp_in_far_fewer_steps():
     assert qs_sim._sim.step_count < 0.05 * dyn["step"].iloc[-1]
 
 
-def test_quasi_static_is_deterministic_across_a_restart():
+def _stiff_ramp(loading: str, t_end: float = 20.0, **over) -> hf.Simulation:
+    """fig11-cal's rock (Table I's stiffness, damped by the paper's C, which overdamps the
+    lattice's slow modes) made unbreakable, 8x8, under its ramp 50x faster: only the load."""
+    cfg = faster_injection(50, nx=8, ny=8, threshold_tensile=1.0, threshold_shear=1.0, threshold_angle=1.0,
+                           leakoff=False, loading=loading, t_end=t_end, quasi_static_sync_every=0.05, **over)
+    sim = hf.Simulation(cfg)
+    sim.run(record_every=1.0, snapshot_every=None, checkpoint_every=None)
+    return sim
+
+
+def test_the_damping_near_rest_changes_the_steps_not_the_rock():
+    """quasi_static_damping_factor damps the rock less while it is near rest: the rock follows
+    the ramp as the dynamic reference does, in fewer steps, because the slow modes that lag
+    relax faster (docs/MODEL.md §11). Measured: 49,644 steps at the paper's damping, 12,011 at
+    0.1 of it (dynamic: 200,000); V within 0.49 % and 0.46 % of the dynamic run's final opening
+    at every record, p within 2e-5."""
+    dyn = _stiff_ramp("dynamic").result().history
+    paper = _stiff_ramp("quasi_static", quasi_static_damping_factor=1.0)
+    fast = _stiff_ramp("quasi_static", quasi_static_damping_factor=0.1)
+    for sim in (paper, fast):
+        h = sim.result().history
+        assert np.array_equal(h["t"].to_numpy(), dyn["t"].to_numpy())
+        assert np.allclose(h["p"], dyn["p"], rtol=1e-3, atol=1e3)
+        assert np.allclose(h["V"], dyn["V"], rtol=0, atol=0.02 * dyn["V"].max())
+    assert fast._sim.step_count < 0.5 * paper._sim.step_count, (fast._sim.step_count, paper._sim.step_count)
+
+
+def test_the_damping_factor_leaves_dynamic_loading_bitwise():
+    """The factor acts only in quasi-static loading: dynamic loading never uses it."""
+    a, b = (_stiff_ramp("dynamic", t_end=1.0, quasi_static_damping_factor=f)._sim for f in (1.0, 0.1))
+    assert a.step_count == b.step_count
+    assert np.array_equal(a.positions, b.positions) and np.array_equal(a.velocities, b.velocities)
+
+
+@pytest.mark.parametrize("damping_factor", [1.0, 0.1])
+def test_quasi_static_is_deterministic_across_a_restart(damping_factor):
+    """With the damping near rest too (the clock's near-rest flag is checkpointed)."""
     cfg = table_i(hf.scenario("quick")).replace(nx=8, ny=8, fluid_model="injection", loading="quasi_static",
                                        threshold_tensile=1.0, threshold_shear=1.0, threshold_angle=1.0,
-                                       t_end=5.0)
+                                       t_end=5.0, quasi_static_damping_factor=damping_factor)
     a = hf.Simulation(cfg)
     a._sim.step(10**6, until=2.0)
     data = bytes(a._sim.checkpoint_bytes())

@@ -151,6 +151,7 @@ class Config(BaseModel):
     quasi_static_quiet_steps: int = _core("quasi_static_quiet_steps")
     quasi_static_sync_every: float = _core("quasi_static_sync_every")
     quasi_static_local_lag: bool = _core("quasi_static_local_lag")
+    quasi_static_damping_factor: float = _core("quasi_static_damping_factor")
     # --- run loop and outputs (Python only)
     record_every: float = _f(1.0, "Interval between history rows (s of fluid time)", gt=0)
     snapshot_every: Optional[float] = _f(10.0, "Interval between snapshots (s); None = only the last", gt=0)
@@ -229,7 +230,7 @@ TABLES: dict[str, tuple[str, ...]] = {
             "equilibrium_window", "equilibrium_tolerance", "target_volume",
             "stop_at_breakthrough", "loading", "quasi_static_max_speedup",
             "quasi_static_force_tolerance", "quasi_static_quiet_steps", "quasi_static_sync_every",
-            "quasi_static_local_lag", "record_every",
+            "quasi_static_local_lag", "quasi_static_damping_factor", "record_every",
             "snapshot_every", "checkpoint_every", "vtk"),
 }
 TABLE_OF = {key: table for table, keys in TABLES.items() for key in keys}

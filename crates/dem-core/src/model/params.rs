@@ -398,6 +398,11 @@ pub struct Params {
     /// Weigh each polygon's imbalance by the criticality of the beams it and its neighbours
     /// hold, instead of the rock's largest (docs/MODEL.md §11).
     pub quasi_static_local_lag: bool,
+    /// The polygons' damping while the quasi-static clock finds the rock near rest (no break for
+    /// the quiet steps, a lag within a few tolerances), as a fraction of `damping`: there it
+    /// only sets how fast the rock creeps to its equilibrium (dynamic relaxation, docs/MODEL.md
+    /// §11); 1 = `damping` throughout.
+    pub quasi_static_damping_factor: f64,
 }
 
 impl Default for Params {
@@ -466,6 +471,7 @@ impl Default for Params {
             quasi_static_quiet_steps: 200,
             quasi_static_sync_every: 1.0,
             quasi_static_local_lag: false,
+            quasi_static_damping_factor: 1.0,
         }
     }
 }

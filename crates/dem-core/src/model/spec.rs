@@ -168,6 +168,11 @@ pub const PARAM_SPEC: &[ParamSpec] = &[
         "Weigh each polygon's imbalance by the criticality of its own and its neighbours' beams instead of \
          the rock's largest: a polygon lagging far from any beam near its threshold does not hold the clock \
          (docs/MODEL.md)"),
+    spec!(quasi_static_damping_factor, "-", POSITIVE,
+        "The polygons' damping while the quasi-static clock finds the rock near rest (no break for \
+         quasi_static_quiet_steps, the lag within 3x quasi_static_force_tolerance), as a fraction of damping: \
+         there it only sets how fast the rock creeps to equilibrium (dynamic relaxation); breaks and the ringing \
+         after them keep damping; 1 = damping throughout (docs/MODEL.md)"),
 ];
 
 /// The schema entry of `name`.

@@ -42,7 +42,7 @@ macro_rules! float_fields {
     ($m:ident) => {
         $m!(thickness, density, young_modulus, shear_modulus, granular_modulus, contact_friction, contact_shear_ratio, damping,
             threshold_tensile, threshold_shear, threshold_angle, threshold_exponent,
-            threshold_weibull_modulus, fatigue_time, fatigue_exponent, fatigue_onset, quasi_static_force_tolerance, quasi_static_sync_every, sigma_x, sigma_y, border_width,
+            threshold_weibull_modulus, fatigue_time, fatigue_exponent, fatigue_onset, quasi_static_force_tolerance, quasi_static_sync_every, quasi_static_damping_factor, sigma_x, sigma_y, border_width,
             stress_ramp_time, settle_tolerance, settle_max_time, p0, injection_rate, column_pump_rate, column_section,
             fluid_density, gravity, permeability, viscosity, reservoir_pressure, leakoff_spacing, pore_storage, pore_time_step,
             dt, t_end, equilibrium_window, equilibrium_tolerance, target_volume)

@@ -68,6 +68,7 @@ impl Simulation {
             s.write_equilibrium_criticality(w);
             s.write_pump(w);
             RunState::write_fatigue(w, &m.beams.fatigue_damage);
+            s.write_near_rest(w);
         });
         w.section(NEIGHBORS_SECTION, 1, |w| w.f64(self.neighbors.skin));
         w.section(ContactHistory::SECTION, ContactHistory::SECTION_VERSION, |w| self.contacts.write_checkpoint(w));
@@ -160,6 +161,10 @@ fn restore_sections(file: &mut Reader) -> Result<Simulation> {
         // Before version 6 there was no fatigue: no damage, and the restored parameters have none.
         if version >= 6 {
             sim.model.beams.fatigue_damage = RunState::read_fatigue(r, n_beams)?;
+        }
+        // Before version 7 the damping was the same near rest: the clock was not near rest.
+        if version >= 7 {
+            sim.state.read_near_rest(r)?;
         }
         Ok(())
     })?;

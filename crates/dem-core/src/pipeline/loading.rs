@@ -45,11 +45,16 @@ pub struct FluidClock {
     pub speedup: u64,
     /// Steps since the last break.
     pub quiet_steps: u64,
+    /// Whether the last step found the rock near rest: `quasi_static_quiet_steps` without a
+    /// break and a lag within `NEAR_REST_LAG` tolerances, so that only the slow creep to
+    /// rest is left of a break's dynamics. The damping is `quasi_static_damping_factor` of
+    /// `damping` then (docs/MODEL.md §11).
+    pub near_rest: bool,
 }
 
 impl Default for FluidClock {
     fn default() -> Self {
-        FluidClock { speedup: 1, quiet_steps: 0 }
+        FluidClock { speedup: 1, quiet_steps: 0, near_rest: false }
     }
 }
 
@@ -68,16 +73,26 @@ impl FluidClock {
             return 1;
         }
         self.quiet_steps = self.quiet_steps.saturating_add(1);
+        let quiet = self.quiet_steps >= params.quasi_static_quiet_steps;
+        self.near_rest = quiet && lag <= NEAR_REST_LAG * params.quasi_static_force_tolerance;
         if !(lag <= params.quasi_static_force_tolerance) {
             // Too fast for the rock to follow (or NaN): halve.
             self.speedup = (self.speedup / 2).max(1);
-        } else if self.quiet_steps >= params.quasi_static_quiet_steps {
+        } else if quiet {
             // Grow by ~12 % a step: from 1 to 1000 in ~60 steps, far faster than any relaxation.
             self.speedup = (self.speedup + (self.speedup / 8).max(1)).min(params.quasi_static_max_speedup);
         }
         self.speedup.min(ticks_left.max(1))
     }
 }
+
+/// How near rest, in tolerances of the clock's lag, the rock must be for the damping of
+/// `quasi_static_damping_factor` (`FluidClock::near_rest`): by then a break's ringing has
+/// decayed to strains within 3x the tolerance of their thresholds, and what is left is the slow,
+/// overdamped creep to rest. Measured on the 10x10 injection reference of
+/// tests/test_calibrated.py (fig11-cal, factor 0.1): up to 10 tolerances it breaks the dynamic
+/// run's 41 beams, from 15 on 37 (the ringing then still decides breaks); 3 keeps a margin.
+pub const NEAR_REST_LAG: f64 = 3.0;
 
 /// Lowest criticality weight of the imbalance (`strain_lag`): a rock far from breaking may lag,
 /// relative to its load, at most 1 / MIN_CRITICALITY = 10 times more than one at the point of
@@ -148,6 +163,26 @@ mod tests {
             c.advance(&p, false, strain_lag(0.0, 1.0), u64::MAX);
         }
         assert_eq!(c.advance(&p, false, strain_lag(0.0, 1.0), 7), 7);
+    }
+
+    #[test]
+    fn near_rest_after_the_quiet_steps_within_a_few_tolerances_until_a_break() {
+        let p = qs();
+        let tol = p.quasi_static_force_tolerance;
+        let mut c = FluidClock::default();
+        for k in 0..20 {
+            c.advance(&p, false, 0.5 * NEAR_REST_LAG * tol, u64::MAX);
+            assert_eq!(c.near_rest, k >= 9, "step {k}: near rest only after the 10 quiet steps");
+        }
+        // Ringing: above NEAR_REST_LAG tolerances the paper's damping again, and halving.
+        c.advance(&p, false, 2.0 * NEAR_REST_LAG * tol, u64::MAX);
+        assert!(!c.near_rest);
+        c.advance(&p, false, 0.0, u64::MAX);
+        assert!(c.near_rest);
+        c.advance(&p, false, f64::NAN, u64::MAX);
+        assert!(!c.near_rest);
+        c.advance(&p, true, 0.0, u64::MAX);
+        assert!(!c.near_rest && c.quiet_steps == 0);
     }
 
     #[test]

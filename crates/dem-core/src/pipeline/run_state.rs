@@ -124,8 +124,9 @@ impl RunState {
     pub(crate) const SECTION: &'static [u8; 8] = b"runstate";
     /// 3: the step the bonds formed at while settling (`write_cement`); 4: the equilibrium
     /// samples' criticalities (`write_equilibrium_criticality`); 5: the breakdown and
-    /// the column pump (`write_pump`); 6: static fatigue (`write_fatigue`).
-    pub(crate) const SECTION_VERSION: u64 = 6;
+    /// the column pump (`write_pump`); 6: static fatigue (`write_fatigue`); 7: whether the
+    /// quasi-static clock found the rock near rest (`write_near_rest`).
+    pub(crate) const SECTION_VERSION: u64 = 7;
 
     pub(crate) fn write_main(&self, w: &mut Writer) {
         w.u64(self.step);
@@ -318,6 +319,18 @@ impl RunState {
                 return Err(corrupt("the column pump started after the breakdown"));
             }
         }
+        Ok(())
+    }
+
+    /// Whether the quasi-static clock found the rock near rest at the last step (it selects
+    /// the damping of the next one).
+    pub(crate) fn write_near_rest(&self, w: &mut Writer) {
+        w.bool(self.clock.near_rest);
+    }
+
+    /// Reads what [`RunState::write_near_rest`] wrote.
+    pub(crate) fn read_near_rest(&mut self, r: &mut Reader) -> Result<()> {
+        self.clock.near_rest = r.bool()?;
         Ok(())
     }
 

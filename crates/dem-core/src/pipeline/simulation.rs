@@ -8,7 +8,8 @@
 //! 3. the force stages at the new positions (pipeline::forces, each timed under its name):
 //!    `beam_forces` (Eq. 2), `overlap_contacts` (Eq. 5), `border_elements` (tectonic stress),
 //!    `fluid_pressure` (Eq. 8);
-//! 4. `kick` — velocities from the new forces, with the damping of Eq. (6);
+//! 4. `kick` — velocities from the new forces, with the damping of Eq. (6) (with the rock
+//!    near rest in quasi-static loading, `quasi_static_damping_factor` of it: `damping_now`);
 //! 5. `breaking` — Eq. (4) on the strains of the force stage, and the beams whose static
 //!    fatigue damage reached 1 (physics::breaking; docs/MODEL.md §3a);
 //! 6. `fluid_region` — the fluid enters newly broken connected sides; boundary walk; V; the
@@ -216,7 +217,7 @@ impl Simulation {
     /// One step: the stages of the module doc, in order.
     fn step_once(&mut self) -> Result<()> {
         let dt = self.model.params.dt;
-        let damping = self.model.params.damping;
+        let damping = self.damping_now();
         if self.state.forces_stale {
             self.compute_forces();
         }
@@ -255,6 +256,18 @@ impl Simulation {
         self.timed(Stage::PressureLaw, Self::update_pressure);
         self.timed(Stage::StopRules, Self::apply_stop_rules);
         Ok(())
+    }
+
+    /// The polygons' damping of this step: `damping`, except where the quasi-static clock found
+    /// the rock near rest at the last step (`FluidClock::near_rest`: no break for the quiet
+    /// steps, a lag within a few tolerances). There the damping decides nothing but how fast
+    /// the rock creeps to its equilibrium, and the paper's overdamped lattice relaxes its slow
+    /// modes ~8x faster at a tenth of its damping (docs/MODEL.md §11). A break ends it in the
+    /// step it happens, so the breaks and the ringing after them keep `damping`.
+    fn damping_now(&self) -> f64 {
+        let p = &self.model.params;
+        let near_rest = p.loading == crate::model::Loading::QuasiStatic && self.state.phase == Phase::Running && self.state.clock.near_rest;
+        if near_rest { p.damping * p.quasi_static_damping_factor } else { p.damping }
     }
 
     /// Runs one stage on the whole simulation, timed under `stage`.

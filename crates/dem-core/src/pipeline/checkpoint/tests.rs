@@ -169,12 +169,21 @@ fn strip_fatigue(run: &mut Vec<u8>, n_beams: usize) {
     run.truncate(run.len() - bytes);
 }
 
-/// `sim`'s checkpoint as version `version` (4 or 5) of the run state wrote it: 5 before static
-/// fatigue, 4 before the column pump too.
+/// Drops the near-rest flag of the quasi-static clock (`write_near_rest`: one byte), which must
+/// be unset.
+fn strip_near_rest(run: &mut Vec<u8>) {
+    assert_eq!(run.pop(), Some(0), "the clock was near rest");
+}
+
+/// `sim`'s checkpoint as version `version` (4, 5 or 6) of the run state wrote it: 6 before the
+/// near-rest flag, 5 before static fatigue too, 4 before the column pump too.
 fn as_version(sim: &Simulation, version: u64) -> Vec<u8> {
     let mut parts = sections(&sim.checkpoint());
     let run = parts.iter_mut().find(|(t, _, _)| t == RunState::SECTION).unwrap();
-    strip_fatigue(&mut run.2, sim.model.beams.len());
+    strip_near_rest(&mut run.2);
+    if version <= 5 {
+        strip_fatigue(&mut run.2, sim.model.beams.len());
+    }
     if version <= 4 {
         strip_pump(&mut run.2);
     }
@@ -206,6 +215,15 @@ fn a_checkpoint_with_fatigue_damage_resumes_bitwise() {
     back.step(30).unwrap();
     same_state(&sim, &back);
     assert_eq!(back.model.beams.fatigue_damage, sim.model.beams.fatigue_damage);
+    assert_eq!(back.checkpoint(), sim.checkpoint());
+}
+
+#[test]
+fn a_version_6_run_state_restores_with_the_clock_not_near_rest() {
+    let mut sim = stressed_running();
+    sim.step(40).unwrap();
+    let back = Simulation::restore(&as_version(&sim, 6)).expect("version 6 restores");
+    assert!(!back.state.clock.near_rest);
     assert_eq!(back.checkpoint(), sim.checkpoint());
 }
 
@@ -281,6 +299,7 @@ fn a_version_1_run_state_without_pore_pressure_still_restores() {
     let sim = stressed(true);
     let mut parts = sections(&sim.checkpoint());
     let run = parts.iter_mut().find(|(t, _, _)| t == RunState::SECTION).unwrap();
+    strip_near_rest(&mut run.2);
     strip_fatigue(&mut run.2, sim.model.beams.len());
     strip_pump(&mut run.2);
     // Version 4 appended the equilibrium samples' criticalities (none while settling: a count
@@ -310,6 +329,7 @@ fn a_version_3_run_state_restores_its_equilibrium_samples_as_unknown() {
     assert!(n > 0, "no equilibrium samples");
     let mut parts = sections(&sim.checkpoint());
     let run = parts.iter_mut().find(|(t, _, _)| t == RunState::SECTION).unwrap();
+    strip_near_rest(&mut run.2);
     strip_fatigue(&mut run.2, sim.model.beams.len());
     strip_pump(&mut run.2);
     run.2.truncate(run.2.len() - 8 * (n + 1));
