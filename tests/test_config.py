@@ -105,6 +105,7 @@ BAD_TOML = {
     "nx zero": ("nx = 0\n", r"^nx: .*>= 2"),
     "nx one": ("nx = 1\nny = 1\n", r"^nx: .*>= 2"),
     "threshold above one": ("threshold_tensile = 2.0\n", r"^threshold_tensile: .*<= 1"),
+    "damping factor above one": ("quasi_static_damping_factor = 1.5\n", r"^quasi_static_damping_factor: .*<= 1"),
     "bool as int": ("leakoff = 1\n", r"^leakoff: .*bool"),
     "hole wrong length": ("hole = [1.0]\n", r"^hole\[1\]: "),
     "negative t_end": ("t_end = -1.0\n", r"^t_end: .*greater than 0"),

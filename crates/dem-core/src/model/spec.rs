@@ -38,7 +38,8 @@ const fn real(min: f64, min_inclusive: bool, max: f64, max_inclusive: bool) -> D
 }
 const POSITIVE: Domain = real(0.0, false, f64::INFINITY, false);
 const NON_NEGATIVE: Domain = real(0.0, true, f64::INFINITY, false);
-const THRESHOLD: Domain = real(0.0, false, 1.0, true);
+/// (0, 1]: a strain threshold, or a fraction of another field.
+const FRACTION: Domain = real(0.0, false, 1.0, true);
 const SEED: Domain = Domain::Integer { min: 0, max: i64::MAX as u64 };
 
 macro_rules! spec {
@@ -71,9 +72,9 @@ pub const PARAM_SPEC: &[ParamSpec] = &[
     spec!(contact_shear_ratio, "-", POSITIVE,
         "Tangential over normal stiffness of a polygon contact, k_t = ratio Y h L_ref / L_c (used when contact_friction > 0)"),
     spec!(damping, "N s/m", NON_NEGATIVE, "Viscous damping C of Eq. (6)"),
-    spec!(threshold_tensile, "-", THRESHOLD, "Breaking threshold t_t on the tensile strain, Eq. (4)"),
-    spec!(threshold_shear, "-", THRESHOLD, "Breaking threshold t_s on the shear strain, Eq. (4)"),
-    spec!(threshold_angle, "rad", THRESHOLD, "Breaking threshold t_a on the end rotation, Eq. (4)"),
+    spec!(threshold_tensile, "-", FRACTION, "Breaking threshold t_t on the tensile strain, Eq. (4)"),
+    spec!(threshold_shear, "-", FRACTION, "Breaking threshold t_s on the shear strain, Eq. (4)"),
+    spec!(threshold_angle, "rad", FRACTION, "Breaking threshold t_a on the end rotation, Eq. (4)"),
     spec!(threshold_distribution, "-", Domain::Choice(&["uniform", "power_law", "weibull"]),
         "Per-beam factor on the three thresholds: uniform (the same thresholds for every beam, the paper), \
          power_law (density (r+1) f^r on (0, 1], r = threshold_exponent), weibull (scale 1, modulus \
@@ -85,7 +86,7 @@ pub const PARAM_SPEC: &[ParamSpec] = &[
          strain of Eq. 4 over the threshold) breaks after fatigue_time * c^-fatigue_exponent of fluid time \
          (damage summed over time); 0 = none (docs/MODEL.md §3a)"),
     spec!(fatigue_exponent, "-", POSITIVE, "Stress-corrosion index n of the fatigue law (rocks ~20-60)"),
-    spec!(fatigue_onset, "-", THRESHOLD, "Criticality below which a beam accumulates no fatigue damage"),
+    spec!(fatigue_onset, "-", FRACTION, "Criticality below which a beam accumulates no fatigue damage"),
     spec!(threshold_seed, "-", SEED, optional, "Seed of the per-beam threshold factors; none = the rock's seed"),
     spec!(bond_rest_state, "-", Domain::Choice(&["tessellation", "settled", "mean_stress"]),
         "When the beams become stress-free: tessellation (as built, the paper: beams carry the tectonic load \
@@ -168,11 +169,11 @@ pub const PARAM_SPEC: &[ParamSpec] = &[
         "Weigh each polygon's imbalance by the criticality of its own and its neighbours' beams instead of \
          the rock's largest: a polygon lagging far from any beam near its threshold does not hold the clock \
          (docs/MODEL.md)"),
-    spec!(quasi_static_damping_factor, "-", POSITIVE,
+    spec!(quasi_static_damping_factor, "-", FRACTION,
         "The polygons' damping while the quasi-static clock finds the rock near rest (no break for \
          quasi_static_quiet_steps, the lag within 3x quasi_static_force_tolerance), as a fraction of damping: \
-         there it only sets how fast the rock creeps to equilibrium (dynamic relaxation); breaks and the ringing \
-         after them keep damping; 1 = damping throughout (docs/MODEL.md)"),
+         there it only sets how fast the rock creeps to equilibrium (dynamic relaxation), while breaks and the \
+         ringing after them keep damping (docs/MODEL.md); 1 = damping throughout"),
 ];
 
 /// The schema entry of `name`.

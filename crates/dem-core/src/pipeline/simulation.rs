@@ -3,7 +3,8 @@
 //! One step (`Simulation::step_once`) runs, in this order, each stage timed under its name
 //! (`timers::Stage`):
 //!
-//! 1. `drift` — positions from the half-step velocities (velocity Verlet, Eq. (7));
+//! 1. `drift` — positions from the half-step velocities (velocity Verlet, Eq. (7)), with the
+//!    step's damping (`damping_now`, chosen once for the drift and the kick);
 //! 2. `neighbors` — the Verlet list, rebuilt only when something moved half a skin;
 //! 3. the force stages at the new positions (pipeline::forces, each timed under its name):
 //!    `beam_forces` (Eq. 2), `overlap_contacts` (Eq. 5), `border_elements` (tectonic stress),
@@ -262,8 +263,9 @@ impl Simulation {
     /// the rock near rest at the last step (`FluidClock::near_rest`: no break for the quiet
     /// steps, a lag within a few tolerances). There the damping decides nothing but how fast
     /// the rock creeps to its equilibrium, and the paper's overdamped lattice relaxes its slow
-    /// modes ~8x faster at a tenth of its damping (docs/MODEL.md §11). A break ends it in the
-    /// step it happens, so the breaks and the ringing after them keep `damping`.
+    /// modes ~8x faster at a tenth of its damping (docs/MODEL.md §11). Chosen once at the start
+    /// of the step, for its drift and its kick; a break clears the flag, so the steps after a
+    /// break, its ringing, keep `damping` (the breaking step itself ran at the reduced one).
     fn damping_now(&self) -> f64 {
         let p = &self.model.params;
         let near_rest = p.loading == crate::model::Loading::QuasiStatic && self.state.phase == Phase::Running && self.state.clock.near_rest;

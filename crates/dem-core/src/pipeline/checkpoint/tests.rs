@@ -1,7 +1,7 @@
 use super::*;
 use crate::pipeline::Phase;
 use crate::geometry::rng::SplitMix64;
-use crate::model::FluidModel;
+use crate::model::{FluidModel, Loading};
 
 fn stressed(fluid: bool) -> Simulation {
     let mut p = Params::default();
@@ -215,6 +215,25 @@ fn a_checkpoint_with_fatigue_damage_resumes_bitwise() {
     back.step(30).unwrap();
     same_state(&sim, &back);
     assert_eq!(back.model.beams.fatigue_damage, sim.model.beams.fatigue_damage);
+    assert_eq!(back.checkpoint(), sim.checkpoint());
+}
+
+#[test]
+fn a_checkpoint_taken_near_rest_resumes_bitwise_with_the_reduced_damping() {
+    let mut sim = stressed(true);
+    (sim.model.params.loading, sim.model.params.quasi_static_damping_factor) = (Loading::QuasiStatic, 0.1);
+    let mut steps = 0;
+    while !(sim.state.phase == Phase::Running && sim.state.clock.near_rest) {
+        sim.step(10).unwrap();
+        steps += 10;
+        assert!(steps < 100_000, "the rock never came near rest");
+    }
+    let mut back = Simulation::restore(&sim.checkpoint()).expect("restore near rest");
+    assert!(back.state.clock.near_rest, "the near-rest flag was lost");
+    // A restored flag that were false would damp the next step by C instead of 0.1 C.
+    sim.step(30).unwrap();
+    back.step(30).unwrap();
+    same_state(&sim, &back);
     assert_eq!(back.checkpoint(), sim.checkpoint());
 }
 
