@@ -195,6 +195,16 @@ fn as_version_4(sim: &Simulation) -> Vec<u8> {
     as_version(sim, 4)
 }
 
+/// `stressed_running` 40 steps on, and its checkpoint restored as run-state version `version`
+/// wrote it: (the run, the restored run).
+fn running_and_restored_as_version(version: u64) -> (Simulation, Simulation) {
+    let mut sim = stressed_running();
+    sim.step(40).unwrap();
+    let back = Simulation::restore(&as_version(&sim, version))
+        .unwrap_or_else(|e| panic!("version {version} does not restore: {e:?}"));
+    (sim, back)
+}
+
 /// `stressed_running` with static fatigue strong enough to damage its beams within steps.
 fn fatigued_running() -> Simulation {
     let mut sim = stressed_running();
@@ -239,18 +249,14 @@ fn a_checkpoint_taken_near_rest_resumes_bitwise_with_the_reduced_damping() {
 
 #[test]
 fn a_version_6_run_state_restores_with_the_clock_not_near_rest() {
-    let mut sim = stressed_running();
-    sim.step(40).unwrap();
-    let back = Simulation::restore(&as_version(&sim, 6)).expect("version 6 restores");
+    let (sim, back) = running_and_restored_as_version(6);
     assert!(!back.state.clock.near_rest);
     assert_eq!(back.checkpoint(), sim.checkpoint());
 }
 
 #[test]
 fn a_version_5_run_state_restores_without_fatigue_damage() {
-    let mut sim = stressed_running();
-    sim.step(40).unwrap();
-    let back = Simulation::restore(&as_version(&sim, 5)).expect("version 5 restores");
+    let (sim, back) = running_and_restored_as_version(5);
     assert!(back.model.beams.fatigue_damage.iter().all(|&d| d == 0.0));
     assert_eq!(back.checkpoint(), sim.checkpoint());
 }
@@ -268,9 +274,7 @@ fn corrupt_fatigue_damage_is_refused() {
 
 #[test]
 fn a_version_4_run_state_restores_as_never_pumped() {
-    let mut sim = stressed_running();
-    sim.step(40).unwrap();
-    let back = Simulation::restore(&as_version_4(&sim)).expect("version 4 restores");
+    let (sim, back) = running_and_restored_as_version(4);
     assert_eq!((back.state.pump_start, back.state.breakdown), (None, None));
     // Version 4 kept no peak pressure: a column's is its p0, where it starts.
     assert!(sim.state.peak_pressure > sim.state.pressure);
