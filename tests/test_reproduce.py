@@ -128,6 +128,55 @@ def test_quick_scale_lands_the_clock_on_its_shrunk_records():
     assert cfg.quasi_static_sync_every == cfg.record_every == 5.0
 
 
+def test_quick_scale_runs_the_quasi_static_scenarios_to_their_bundled_end():
+    """The quasi-static clock crosses the injection's 2600 s in seconds, so ``--quick`` keeps
+    that end (and the records) for the quasi-static scenarios and caps only the dynamic ones;
+    an explicit ``--t-end`` caps every run."""
+    quick = rp.scale_for(True)
+    cal, faithful = hf.scenario("fig11-cal"), hf.scenario("fig11")
+    assert cal.loading == "quasi_static" and faithful.loading == "dynamic"
+    shrunk = rp.shrink(cal, quick)
+    assert (shrunk.nx, shrunk.ny, shrunk.t_end) == (10, 10, cal.t_end)
+    assert shrunk.record_every == cal.record_every and shrunk.quasi_static_sync_every == cal.quasi_static_sync_every
+    assert rp.shrink(faithful, quick).t_end == 2.0
+    assert rp.shrink(cal, rp.scale_for(True, cells=6)).t_end == cal.t_end
+    assert rp.shrink(cal, rp.scale_for(True, t_end=0.2)).t_end == 0.2
+    assert rp.shrink(cal, rp.scale_for(False)) == cal
+
+
+def _injection_result(volume):
+    """A synthetic injection run: a ramp to the break at 20 s, then p = 15 MPa from 21 s, and
+    V(t) from ``volume``; 80 % of the injection lost, the lost rate 0.9 q at the end."""
+    import numpy as np
+    import pandas as pd
+    from types import SimpleNamespace
+
+    t = np.arange(0.0, 101.0)
+    p = np.where(t <= 20, t * 1e6, 15e6)
+    q = 0.01
+    history = pd.DataFrame(dict(t=t, step=np.arange(t.size) * 10, p=p, V=volume(t),
+                                V_injected=q * t, V_lost=0.8 * q * t, q_lost=np.full(t.size, 0.9 * q)))
+    events = pd.DataFrame(dict(time=[20.0], step=[200]))
+    return SimpleNamespace(history=history, events=events, info={"n_broken": 1}, snapshots=[],
+                           config=SimpleNamespace(fluid_model="injection", injection_rate=q))
+
+
+def test_injection_metrics_read_stage_three_growth_its_absence_and_the_lost_rate():
+    import numpy as np
+
+    from hydrofrac.reproduce_metrics import METRICS
+
+    growing = _injection_result(lambda t: 1.0 + 0.1 * np.clip(t - 21.0, 0.0, None) ** 0.6)
+    text = METRICS["volume_power_law"]([growing])
+    n = float(re.match(r"n = ([\d.]+) ± ", text).group(1))
+    assert abs(n - 0.6) < 0.005 and "t0 = 21 s" in text, text
+    falling = _injection_result(lambda t: 2.0 - 0.01 * t)
+    text = METRICS["volume_power_law"]([falling])
+    assert text.startswith("no growth to fit: V falls in stage 3, 1.79 m³ at t0 = 21 s -> 1 m³ at 100 s"), text
+    assert METRICS["efficiency"]([growing]) == "20.0 % at t = 100 s (lost rate 0.90 q)"
+    assert "breakdown 20 s (peak 20.0 MPa at 20 s), pressure stable from 21 s" in METRICS["stages"]([growing])
+
+
 def test_fig6_common_box_sizes_lower_d_of_curves_whose_sides_are_long():
     """The Fig. 6 cell's second series. One curve (a Koch curve of 64 segments, as a closed
     out-and-back walk) scaled so that its segment is the polygon side of an N x N array of a

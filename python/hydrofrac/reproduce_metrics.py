@@ -228,6 +228,12 @@ def metric_volume_power_law(results: list) -> str:
         return "no stage 3: " + _no_break(res)
     history = res.history
     late = history[history["t"] >= st.t_stable]
+    v_start, v_end = float(late["V"].iloc[0]), float(late["V"].iloc[-1])
+    if not v_end > v_start:
+        # Nothing grows to fit: say what V does instead of the fit's complaint.
+        return (f"no growth to fit: V {'falls' if v_end < v_start else 'stays'} in stage 3, "
+                f"{v_start:.3g} m³ at t0 = {st.t_stable:.4g} s -> {v_end:.3g} m³ at "
+                f"{float(late['t'].iloc[-1]):.4g} s")
     try:
         fit = power_law_fit(late["t"], late["V"], t0=st.t_stable)
     except ValueError as err:
@@ -244,7 +250,10 @@ def metric_efficiency(results: list) -> str:
         eta = efficiency(res)
     except ValueError as err:
         return f"no efficiency: {_one_line(err)}"
-    return f"{100 * eta:.1f} % at t = {_t_last(res):.4g} s"
+    lost_rate = float(res.history["q_lost"].iloc[-1]) / res.config.injection_rate
+    # Two significant digits for a small rate (negative: the reservoir flows into the fracture).
+    rate = f"{lost_rate:.2f}" if abs(lost_rate) >= 0.1 else f"{lost_rate:.2g}"
+    return f"{100 * eta:.1f} % at t = {_t_last(res):.4g} s (lost rate {rate} q)"
 
 
 METRICS: dict[str, Callable[[Any], str]] = {
