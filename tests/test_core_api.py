@@ -98,6 +98,43 @@ def test_dt_above_critical_rejected_core_and_wrapper():
     assert _core.Simulation(_params(dt=2.0 * crit, force_dt=True)).dt == 2.0 * crit
 
 
+def test_table_one_dt_is_admissible_for_every_seed_of_the_bundled_rocks():
+    """The estimate is decided by the smallest polygon of a tessellation; with the plain bound
+    2 K / m, 4 of seeds 1-40 of the Table I rock (fig11, fig11-cal) were refused at Table I's
+    dt = 1e-4 s (8.7e-5 s at seed 16). The mass-normalised bound (docs/MODEL.md §7) admits all."""
+    for name in ("fig11-cal", "fig8c", "fig7-cal", "fig8c-cal"):
+        cfg = hf.scenario(name)
+        for seed in range(1, 41):
+            crit = hf.Simulation(cfg.replace(seed=seed, force_dt=True)).critical_dt
+            assert crit >= cfg.dt, (name, seed, crit)
+
+
+def _kicked_kinetic_energies(cfg, steps: int) -> list[float]:
+    """Settle 3000 steps, add random velocities of 1 mm/s, then the kinetic energy every 500 steps."""
+    core = hf.Simulation(cfg).core
+    core.step(3000)
+    velocities = np.asarray(core.velocities)
+    core.velocities = velocities + 1e-3 * np.random.default_rng(1).standard_normal(velocities.shape)
+    energies = []
+    for _ in range(steps // 500):
+        core.step(500)
+        energies.append(core.kinetic_energy)
+    return energies
+
+
+def test_the_estimate_is_stable_under_tectonic_compression_and_within_a_few_times_the_limit():
+    """Table I's rock under sigma_x = 103.5, sigma_y = 34.5 MPa (fig8c; its face contacts engaged),
+    seed 16, the smallest estimate of seeds 1-40: at dt = the estimate the rock settles and takes
+    a kick without diverging (the guard stops a polygon that moves a tenth of its size in a step);
+    at 3.5 x the estimate it diverges, so the estimate is conservative by less than that."""
+    base = hf.scenario("fig8c").replace(seed=16, force_dt=True)
+    crit = hf.Simulation(base).critical_dt
+    energies = _kicked_kinetic_energies(base.replace(dt=crit), 9000)
+    assert all(np.isfinite(energies)) and max(energies) < 1e3 * energies[0], energies
+    with pytest.raises(_core.SimulationError, match="diverged"):
+        _kicked_kinetic_energies(base.replace(dt=3.5 * crit), 9000)
+
+
 def test_positions_and_velocities_reject_nan_and_wrong_shape():
     sim = _core.Simulation(_params())
     n = sim.n_polygons

@@ -19,7 +19,8 @@ fn main() {
         _ => (Params { fluid_model: FluidModel::Injection, leakoff: true, ..Params::default() }, 100),
     };
     let friction: f64 = std::env::var("FRICTION").map(|v| v.parse().unwrap()).unwrap_or(0.0);
-    // The tangential springs stiffen the contacts: Table I's rock then needs dt below 9.78e-5 s.
+    // The tangential springs stiffen the contacts: dt = 9e-5 s as in the friction rows of
+    // docs/PERFORMANCE.md (the plain 2 K / m bound of the critical step refused 1e-4 s there).
     let dt = if friction > 0.0 { 9e-5 } else { params.dt };
     let params = Params { contact_friction: friction, dt, ..params };
     let mut sim = Simulation::from_lattice(params, n, n, 4.8, 1.0, 1).unwrap();
