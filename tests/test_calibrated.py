@@ -213,18 +213,20 @@ def test_fracture_runs_normal_to_the_least_stress_and_the_swap_swaps_it():
 
 
 def test_fig7_cal_arrests_inside_its_elastic_far_field():
-    """The bundled fig7-cal (30x30 in the elastic far field, docs/CALIBRATION.md): the crack
+    """The bundled fig7-cal (40x40 in the elastic far field, docs/CALIBRATION.md): the crack
     started at 47 MPa grows in steps and arrests inside the domain — the equilibrium rule fires,
-    not breakthrough — at a pressure far below the onset (measured: 13.9 MPa for seed 1; free
-    sides break through, walls arrested the 2.25 % rock at 23.5-36.4 MPa)."""
+    not breakthrough — at a pressure far below the onset (measured: 9.73 MPa and 78 beams for
+    seed 1, 9.55-15.18 MPa over seeds 1-20; free sides break through, walls arrested the 2.25 %
+    rock at 23.5-36.4 MPa). The floor stands below the crack that runs on past the paper's
+    13 MPa (5.4-6 MPa after ~50 beams in the first probes of this rock)."""
     sim = hf.Simulation(hf.scenario("fig7-cal").replace(seed=1, record_every=0.05, quasi_static_sync_every=0.05))
     res = sim.run(snapshot_every=None, checkpoint_every=None)
     assert res.stop_reason == "equilibrium"
     assert sim.n_broken >= 30
-    assert 10e6 < sim.pressure < 25e6
+    assert 8e6 < sim.pressure < 25e6
     jumps = np.flatnonzero(np.diff(res.history["n_broken"].to_numpy()) > 0)
     assert len(jumps) >= 5
-    # In steps: measured 2.8x faster at the breaks (seed 1, records every 0.05 s).
+    # In steps: measured 10.7x faster at the breaks (seed 1, records every 0.05 s; 2.8x at 30x30).
     assert _drop_with_breaks_over_drop_without(res.history) > 2.0
 
 
