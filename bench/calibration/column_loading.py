@@ -6,7 +6,7 @@ window faster while the rock is quiet. Runs both to their stop and prints one JS
 loading (stop, pressure, broken beams, steps, fluid time, wall time, step of the last break),
 then whether the two break sequences (step, beam) agree on their common part.
 
-usage: python bench/calibration/column_loading.py [N] [SEED]    (default 30 1: fig7-cal's size)
+usage: python bench/calibration/column_loading.py [N] [SEED]    (default: fig7-cal's own size, seed 1)
 """
 import json
 import sys
@@ -16,7 +16,7 @@ import numpy as np
 
 import hydrofrac as hf
 
-n = int(sys.argv[1]) if len(sys.argv) > 1 else 30
+n = int(sys.argv[1]) if len(sys.argv) > 1 else hf.scenario("fig7-cal").nx
 seed = int(sys.argv[2]) if len(sys.argv) > 2 else 1
 out = {"n": n, "seed": seed}
 events = {}
