@@ -24,7 +24,9 @@ pytest.importorskip("pyarrow")
 
 from hydrofrac.sweep import RESULT_COLUMNS, load_sweep, parse_sweep, run_point  # noqa: E402
 
-# quick (8x8, column from 47 MPa) with thresholds low enough that beams break within 0.1 s
+# quick (8x8, column from 47 MPa) with thresholds low enough that beams break within 0.1 s; the
+# hole at (20, 20) m is inside the 8 and 10 cell wide rocks and on the edge of the 3 cell wide
+# one, which the config accepts and only the run refuses: those points fail
 SWEEP_TOML = """
 scenario = "quick"
 seeds = [1, 2, 3]
@@ -34,8 +36,9 @@ threshold_tensile = 0.003
 threshold_shear = 0.003
 threshold_angle = 0.003
 vtk = false
+hole = [20.0, 20.0]
 [grid]
-nx = [8, 10, -1]
+nx = [8, 10, 3]
 [plot]
 x = "nx"
 y = "n_broken"
@@ -128,9 +131,9 @@ def test_local_cluster_equals_direct_runs_bitwise(first_sweep):
 def test_bad_value_and_killed_worker_are_isolated(first_sweep):
     spec, result = first_sweep
     summary = result.summary
-    bad = _rows(summary, nx=-1)
+    bad = _rows(summary, nx=3)
     assert len(bad) == 3 and (bad["status"] == "failed").all()
-    assert all(e.startswith("nx:") and ">= 2" in e for e in bad["error"])
+    assert all(e.startswith("hole:") and "domain edge" in e for e in bad["error"])
     killed = _rows(summary, **KILLED)
     assert killed["status"].tolist() == ["failed"] and "KilledWorker" in killed["error"].iloc[0]
     ok = summary[summary["status"] == "ok"]
@@ -197,16 +200,17 @@ def test_rerun_skips_finished_points_and_retries_failed_ones(first_sweep, dask_p
     killed = _rows(again.summary, **KILLED).iloc[0]
     assert killed["status"] == "ok"  # retried, and this time its worker lived
     assert hf.sweep.read_record(points / killed["point_id"])["attempts"] == 2
-    for pid in _rows(again.summary, nx=-1)["point_id"]:
+    for pid in _rows(again.summary, nx=3)["point_id"]:
         assert hf.sweep.read_record(points / pid)["attempts"] == 2  # retried, failed again
     kept = again.summary.set_index("point_id").loc[ok_ids]
     pd.testing.assert_frame_equal(kept, first.summary.set_index("point_id").loc[ok_ids])
 
 
 def test_cli_sweep_by_scheduler_address(real_core, tmp_path, dask_pair):
-    # one good point, one value that fails validation, one run that diverges (dt far too big)
+    # one good point, one step the rock refuses (above its critical one), one run that
+    # diverges (the same step forced)
     (tmp_path / "s.toml").write_text('scenario = "quick"\nseeds = [4]\n[set]\nt_end = 0.05\n'
-                                     'vtk = false\n[grid.step]\ndt = [1e-4, -1.0, 5e-3]\n'
+                                     'vtk = false\n[grid.step]\ndt = [1e-4, 5e-3, 5e-3]\n'
                                      'force_dt = [false, false, true]\n')
     proc = run_cli_subprocess("sweep", tmp_path / "s.toml", "--out", tmp_path / "out",
                               "--scheduler", dask_pair, "--quiet", timeout=180)
@@ -214,7 +218,7 @@ def test_cli_sweep_by_scheduler_address(real_core, tmp_path, dask_pair):
     assert "Traceback" not in proc.stderr
     summary = pd.read_csv(tmp_path / "out" / "summary.csv")
     assert summary["status"].tolist() == ["ok", "failed", "failed"]
-    assert summary["error"].iloc[1].startswith("dt:")
+    assert summary["error"].iloc[1].startswith("dt:") and "critical time step" in summary["error"].iloc[1]
     assert summary["error"].iloc[2].startswith("SimulationError: simulation diverged")
     history = _read_history(tmp_path / "out" / "points" / summary["point_id"].iloc[0])
     assert history["t"].iloc[-1] == pytest.approx(0.05)
@@ -237,6 +241,14 @@ BAD_SWEEPS = {
     "empty_grid_list": ('scenario = "quick"\nseeds = [1]\n[grid]\nnx = []\n', "grid.nx"),
     "grid_not_a_list": ('scenario = "quick"\nseeds = [1]\n[grid]\nnx = 8\n', "grid.nx"),
     "grid_wrong_type": ('scenario = "quick"\nseeds = [1]\n[grid]\nleakoff = [true, "no"]\n', "grid.leakoff"),
+    # refused by the config before any point runs (hours of good points must not go first)
+    "grid_choice_typo": ('scenario = "quick"\nseeds = [1]\n[grid]\nloading = ["dynamic", "quasistatic"]\n',
+                         "grid.loading[1]: input should be 'dynamic' or 'quasi_static'"),
+    "grid_out_of_range": ('scenario = "quick"\nseeds = [1]\n[grid]\nnx = [8, -1]\n', "grid.nx[1]: input should be"),
+    "grid_nan": ('scenario = "quick"\nseeds = [1]\n[grid]\nt_end = [nan]\n', "grid.t_end[0]"),
+    "linked_out_of_range": ('scenario = "quick"\nseeds = [1]\n[grid.size]\nnx = [8, 9]\nny = [8, 0]\n',
+                            "grid.size.ny[1]"),
+    "grid_repeated": ('scenario = "quick"\nseeds = [1]\n[grid]\nnx = [6, 8, 6]\n', "grid.nx[2]: repeats [0]"),
     "grid_and_set": ('scenario = "quick"\nseeds = [1]\n[set]\nnx = 8\n[grid]\nnx = [9]\n', "grid.nx"),
     "linked_lengths": ('scenario = "quick"\nseeds = [1]\n[grid.size]\nnx = [8, 9]\nny = [8]\n', "grid.size"),
     "plot_x_not_grid": ('scenario = "quick"\nseeds = [1]\n[grid]\nnx = [8]\n[plot]\nx = "ny"\n'

@@ -16,9 +16,14 @@ from .config import RESUMABLE_KEYS, Config, ConfigError, load_config
 
 EXIT_OK, EXIT_FAILURE, EXIT_USAGE, EXIT_INTERRUPTED, EXIT_TERMINATED = 0, 1, 2, 130, 143
 DEFAULT_SCENARIO = "fig11-cal"
-# Files a run directory holds (anything else in --out means it is someone else's directory).
-RUN_FILES = {"config.toml", "history.csv", "events.csv", "snapshots.h5", "summary.json",
-             "checkpoint.h5", "fracture.pvd", "vtk"}
+# Files a run directory holds, its data and its figures (hydrofrac.plotting.plot_run); anything
+# else in --out means it is someone else's directory.
+RUN_DATA_FILES = {"config.toml", "history.csv", "events.csv", "snapshots.h5", "summary.json",
+                  "checkpoint.h5", "fracture.pvd", "vtk"}
+RUN_FIGURES = {"histories.png", "growth.png", "injection_pressure.png", "leakoff.png",
+               "fracture_map.png", "fracture_alone.png", "box_counting.png", "pore_pressure.png",
+               "fracture.gif"}
+RUN_FILES = RUN_DATA_FILES | RUN_FIGURES
 
 
 class UsageError(Exception):
@@ -45,8 +50,20 @@ def _writable_dir(path: Path, option: str) -> None:
 
 
 def _check_out_dir(out: Path, force: bool) -> None:
-    """Refuse a non-empty directory that is not a run directory (unless --force)."""
-    if not out.is_dir() or force:
+    """Refuse a non-empty directory that is not a run directory (unless --force). With
+    --force the previous run's files are removed first, so that its checkpoint, frames or
+    figures are not taken later for the new run's (``--resume`` would continue the old run)."""
+    if not out.is_dir():
+        return
+    if force:
+        import shutil
+
+        for name in sorted(RUN_FILES):
+            path = out / name
+            if path.is_dir() and not path.is_symlink():
+                shutil.rmtree(path)
+            elif path.exists() or path.is_symlink():
+                path.unlink()
         return
     foreign = sorted(p.name for p in out.iterdir() if p.name not in RUN_FILES and not p.name.startswith("."))
     if foreign:
@@ -56,6 +73,21 @@ def _check_out_dir(out: Path, force: bool) -> None:
     if (out / "checkpoint.h5").exists() or (out / "history.csv").exists():
         raise UsageError(f"--out: {out} already holds a run (use --resume {out} to continue it, "
                          "or --force to overwrite)")
+
+
+def _refuse_own_config(target: Optional[str], out: Path) -> None:
+    """The run writes ``out/config.toml``: refuse when that is the config file being run,
+    which the run would overwrite (with --force too: it is the user's input, not a run's)."""
+    if not target:
+        return
+    written = out / "config.toml"
+    try:
+        same = written.is_file() and Path(target).is_file() and written.samefile(target)
+    except OSError:
+        same = False
+    if same:
+        raise UsageError(f"--out: {out} holds the config file {target} the run would overwrite "
+                         "with its own; choose another --out")
 
 
 def _resume_config(out: Path, saved: Config, sets: Sequence[str]) -> tuple[Config, dict[str, Any]]:
@@ -120,12 +152,15 @@ def resolve_config(target: Optional[str], sets: Sequence[str] = ()) -> Config:
 
     target = target or DEFAULT_SCENARIO
     path = Path(target)
-    if path.suffix == ".toml" or path.exists() or os.sep in target:
+    # A bundled name means the scenario even where a file or folder of that name sits in the
+    # working directory (write ./quick or quick.toml for the file).
+    as_file = path.suffix == ".toml" or any(sep in target for sep in (os.sep, os.altsep) if sep)
+    if target in scenario_names() and not as_file:
+        cfg = scenario(target)
+    elif as_file or path.exists():
         cfg = load_config(path)
         if cfg.name == Config.model_fields["name"].default:  # unnamed file: name the run after it
             cfg = cfg.replace(name=path.stem)
-    elif target in scenario_names():
-        cfg = scenario(target)
     else:
         raise UsageError(f"{target}: unknown scenario and no such file "
                          f"(scenarios: {', '.join(scenario_names())})")
@@ -153,6 +188,9 @@ def cmd_run(args: argparse.Namespace) -> int:
     if args.resume is not None:
         if args.target is not None:
             raise UsageError("--resume: give either a run directory to resume or a scenario, not both")
+        if args.out is not None or args.force:
+            raise UsageError(f"--resume: continues in its own directory {args.resume}; "
+                             "--out and --force belong to a new run")
         out = Path(args.resume)
         if not (out / "checkpoint.h5").is_file():
             raise UsageError(f"--resume: {out} has no checkpoint.h5")
@@ -161,6 +199,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         cfg = resolve_config(args.target, args.set or [])
         stamp = _dt.datetime.now().strftime("%Y%m%d-%H%M%S")
         out = Path(args.out) if args.out else Path("runs") / f"{cfg.name}-{stamp}"
+        _refuse_own_config(args.target, out)
         _check_out_dir(out, args.force)
         _writable_dir(out, "--out")
         _warn_endless(cfg)
@@ -273,7 +312,12 @@ def cmd_plot(args: argparse.Namespace) -> int:
         return EXIT_FAILURE
     out = Path(args.out) if args.out else run_dir
     _writable_dir(out, "--out")
-    paths = list(plot_run(run_dir, out))
+    try:
+        paths = list(plot_run(run_dir, out))
+    except (KeyError, ValueError, OSError) as err:  # a damaged or hand-edited history / snapshots
+        detail = f"missing column {err}" if isinstance(err, KeyError) else _one_line(err)
+        raise UsageError(f"{run_dir}: cannot plot its history.csv / snapshots.h5 ({detail}); "
+                         "they must be as a run writes them") from None
     if not paths:
         raise UsageError(f"{run_dir}: nothing to plot (no history rows and no snapshots)")
     for path in paths:
@@ -348,7 +392,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             raise UsageError(f"--workers: must be an integer >= 1, got {args.workers!r}")
         if args.scheduler:
             raise UsageError("--workers: only without --scheduler (the cluster there has its own workers)")
-    from .sweep import load_sweep, sweep
+    from .sweep import check_out_dir, load_sweep, sweep
 
     spec = load_sweep(args.sweep)
     try:
@@ -357,6 +401,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         _err(f"dask.distributed is not available ({err}); install it with pip install 'hydrofrac[sweep]'")
         return EXIT_FAILURE
     out = Path(args.out) if args.out else Path("sweeps") / spec.name
+    check_out_dir(out, args.sweep)
     n_points = len(spec.points())
     print(f"hydrofrac: sweep {spec.name}: {n_points} points -> {out}")
     sys.stdout.flush()
@@ -399,7 +444,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="hydrofrac", description="2D DEM simulator of hydraulic fracturing")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
     r = sub.add_parser("run", help="run a scenario or a TOML config")
-    r.add_argument("target", nargs="?", help=f"scenario name or config file (default {DEFAULT_SCENARIO})")
+    r.add_argument("target", nargs="?", help=f"scenario name or config file (default {DEFAULT_SCENARIO}; "
+                   "a bundled name means the scenario: write ./NAME for a file of that name)")
     r.add_argument("--out", help="run directory (default runs/<name>-<timestamp>)")
     r.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a field (TOML literal)")
     r.add_argument("--threads", help="worker threads of the core (sets RAYON_NUM_THREADS)")
@@ -408,7 +454,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--profile", action="store_true",
                    help="print the time per stage of the step (and per polygon-step) at the end")
     r.add_argument("--force", action="store_true",
-                   help="write into a non-empty --out directory (overwrites a previous run there)")
+                   help="write into a non-empty --out directory (a previous run's files there are removed first)")
     r.set_defaults(func=cmd_run)
     s = sub.add_parser("scenarios", help="list the bundled scenarios")
     s.set_defaults(func=cmd_scenarios)

@@ -158,6 +158,15 @@ class Config(BaseModel):
     checkpoint_every: Optional[float] = _f(60.0, "Interval between checkpoints (s); None = never", gt=0)
     vtk: bool = _f(True, "Write VTK files and a .pvd series with the run directory")
 
+    @field_validator("name")
+    @classmethod
+    def _name_is_a_file_name(cls, v: str) -> str:
+        """The run directory is named after it (``runs/<name>-<stamp>``): one plain path
+        component, so a run never lands outside ``runs/``."""
+        if not v.strip() or v in (".", "..") or any(c in v for c in "/\\\0"):
+            raise ValueError("must be a non-empty file name without / or \\ (not '.' or '..')")
+        return v
+
     @field_validator("t_end", "target_volume", "neighbor_skin", "snapshot_every",
                      "checkpoint_every", mode="before")
     @classmethod
@@ -173,7 +182,7 @@ class Config(BaseModel):
         for key in changes:
             if key not in type(self).model_fields:
                 raise ConfigError(_unknown_message(key), key)
-        return validate_config({**self.model_dump(), **changes})
+        return validate_config({**self.model_dump(), **_plain_scalars(changes)})
 
     def core_params(self) -> dict[str, Any]:
         """The flat dict for ``hydrofrac._core.Simulation`` (core keys only; None -> inf for
@@ -242,8 +251,9 @@ RESUMABLE_KEYS = ("t_end", "stop_at_equilibrium", "equilibrium_window", "equilib
 
 # ------------------------------------------------------------------ errors
 def _unknown_message(key: str) -> str:
-    close = difflib.get_close_matches(key, list(Config.model_fields), n=1)
-    hint = f"did you mean {close[0]!r}?" if close else "see `hydrofrac validate` / Config.model_fields"
+    by_lower = {k.lower(): k for k in Config.model_fields}  # "nX" and "Young_Modulus" too
+    close = [by_lower[m] for m in difflib.get_close_matches(key.lower(), list(by_lower), n=1)]
+    hint = f"did you mean {close[0]!r}?" if close else "`hydrofrac params` lists every key"
     return f"{key}: unknown field ({hint})"
 
 
@@ -280,7 +290,7 @@ def _error_from_pydantic(err: ValidationError) -> ConfigError:
         msg = _unknown_message(field)
     else:
         value = first.get("input")
-        text = first["msg"]
+        text = first["msg"].removeprefix("Value error, ")  # a validator's own message
         text = text[0].lower() + text[1:] if text else text
         allowed = _allowed(field)
         msg = f"{where}: {text}, got {value!r}" + (f" (allowed: {allowed})" if allowed else "")
@@ -290,10 +300,17 @@ def _error_from_pydantic(err: ValidationError) -> ConfigError:
     return ConfigError(msg.replace("\n", " "), field)
 
 
+def _plain_scalars(data: dict[str, Any]) -> dict[str, Any]:
+    """NumPy scalars (``np.int64(6)`` from a loop over ``np.arange``) as the Python numbers the
+    strict fields accept; anything else unchanged."""
+    return {k: (v.item() if type(v).__module__ == "numpy" and hasattr(v, "item") and getattr(v, "ndim", 1) == 0
+                else v) for k, v in data.items()}
+
+
 def validate_config(data: dict[str, Any]) -> Config:
     """``Config.model_validate`` raising a one-line ConfigError instead of ValidationError."""
     try:
-        return Config.model_validate(data)
+        return Config.model_validate(_plain_scalars(data))
     except ValidationError as err:
         raise _error_from_pydantic(err) from None
 

@@ -76,6 +76,9 @@ def select_rows(rows: Sequence[Row], only: Optional[Sequence[str]]) -> list[Row]
     if not only:
         return list(rows)
     wanted = {name.strip() for name in only if name.strip()}
+    if not wanted:  # "--only ," would rewrite the header over the old rows and run nothing
+        raise ConfigError(f"--only: no row named in {','.join(only)!r} (allowed: "
+                          f"{', '.join(r.id for r in rows)})", "only")
     known = {r.id for r in rows} | {r.id.split("-")[0] for r in rows}
     unknown = sorted(wanted - known)
     if unknown:

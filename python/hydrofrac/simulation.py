@@ -39,8 +39,8 @@ _BYTES_PER_LEAKOFF_NODE = 1024
 _SNAPSHOTS_IF_ENDLESS = 100  # snapshots counted at most (and for a run without t_end)
 
 
-def estimate_memory(cfg: Config) -> int:
-    """Rough peak memory (bytes) of a run of ``cfg``: polygons, kept snapshots, leak-off grid."""
+def _memory_parts(cfg: Config) -> tuple[int, int, int]:
+    """(bytes of the polygons and their kept snapshots, bytes of the leak-off grid, its nodes)."""
     n = cfg.nx * cfg.ny
     if cfg.snapshot_every is None:
         snapshots = 1
@@ -52,7 +52,13 @@ def estimate_memory(cfg: Config) -> int:
     if cfg.leakoff and cfg.fluid_model != "none":
         x0, y0, x1, y1 = cfg.domain
         nodes = (int((x1 - x0) / cfg.leakoff_spacing) + 1) * (int((y1 - y0) / cfg.leakoff_spacing) + 1)
-    return n * (_BYTES_PER_POLYGON + snapshots * _BYTES_PER_SNAPSHOT_POLYGON) + nodes * _BYTES_PER_LEAKOFF_NODE
+    return n * (_BYTES_PER_POLYGON + snapshots * _BYTES_PER_SNAPSHOT_POLYGON), nodes * _BYTES_PER_LEAKOFF_NODE, nodes
+
+
+def estimate_memory(cfg: Config) -> int:
+    """Rough peak memory (bytes) of a run of ``cfg``: polygons, kept snapshots, leak-off grid."""
+    polygons, grid, _ = _memory_parts(cfg)
+    return polygons + grid
 
 
 def _available_memory() -> Optional[int]:
@@ -68,10 +74,17 @@ def _available_memory() -> Optional[int]:
 
 
 def check_memory(cfg: Config) -> None:
-    """ConfigError naming nx/ny when the run would need more memory than is available."""
-    need, have = estimate_memory(cfg), _available_memory()
+    """ConfigError naming nx/ny (or leakoff_spacing, when its grid is the larger part) when the
+    run would need more memory than is available."""
+    polygons, grid, nodes = _memory_parts(cfg)
+    need, have = polygons + grid, _available_memory()
     if have is not None and need > have:
         gib = 2.0 ** 30
+        if grid > polygons:  # the leak-off grid is what does not fit: name its spacing
+            raise ConfigError(
+                f"leakoff_spacing: a {cfg.leakoff_spacing:g} m leak-off grid ({nodes} nodes) would need "
+                f"about {need / gib:.1f} GiB but only {have / gib:.1f} GiB is available (allowed: a "
+                "larger leakoff_spacing)", "leakoff_spacing")
         raise ConfigError(
             f"nx/ny: {cfg.nx} x {cfg.ny} polygons would need about {need / gib:.1f} GiB "
             f"({cfg.nx * cfg.ny} polygons and their snapshots) but only "
@@ -164,6 +177,9 @@ class Simulation:
     list of (k, 2) CCW convex polygons replacing the tessellation."""
 
     def __init__(self, cfg: Optional[Config] = None, polygons: Optional[list] = None):
+        if cfg is not None and not isinstance(cfg, Config):
+            hint = f" (for the scenario: Simulation(hydrofrac.scenario({cfg!r})))" if isinstance(cfg, str) else ""
+            raise TypeError(f"cfg: expected a hydrofrac.Config, got {type(cfg).__name__}{hint}")
         self.config = cfg if cfg is not None else Config()
         if polygons is None:
             check_memory(self.config)
@@ -357,6 +373,9 @@ class Simulation:
             raise ConfigError(f"{fixed[0]}: cannot change in a running simulation "
                               f"(allowed: {', '.join(RESUMABLE_KEYS)})", fixed[0])
         cfg = self.config.replace(**changes)
+        if "t_end" in changes and cfg.t_end is not None and cfg.t_end < self.time:
+            raise ConfigError(f"t_end: {cfg.t_end:g} s is before the run's present time {self.time:g} s "
+                              f"(allowed: t_end >= {self.time:g}, or inf)", "t_end")
         core = {k: v for k, v in cfg.core_params().items() if k in changes and k in CORE_KEYS}
         if core:
             self._sim.update_stop_rules(core)
@@ -403,6 +422,9 @@ class Simulation:
         if until is not None and (isinstance(until, bool) or not isinstance(until, (int, float))
                                   or math.isnan(until)):
             raise ConfigError(f"until: must be a number or None, got {until!r}", "until")
+        if until is not None and until < self.time:
+            raise ConfigError(f"until: {until:g} s is before the run's present time {self.time:g} s "
+                              f"(allowed: until >= {self.time:g}, or None for t_end)", "until")
         loop = _RunLoop(
             self, until=cfg.t_end if until is None else until,
             record_every=_positive("record_every", cfg.record_every if record_every is None else record_every, False),

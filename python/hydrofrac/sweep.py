@@ -243,6 +243,23 @@ def _parse_axes(grid: Any) -> tuple:
     return tuple(axes)
 
 
+def _check_grid_values(base: Config, axes: tuple) -> None:
+    """Each axis row validated on the base config (the config has no checks across fields, so
+    a value valid here is valid in every combination) and no row given twice; hours of good
+    points must not run before a typo in the last one is found."""
+    for name, keys, rows in axes:
+        where = f"grid.{name}" if keys != (name,) else "grid"
+        for i, row in enumerate(rows):
+            if rows.index(row) != i:
+                raise SweepError(f"{where}.{keys[0]}[{i}]: repeats [{rows.index(row)}] "
+                                 f"({', '.join(f'{k} = {v!r}' for k, v in zip(keys, row))}): the same point twice",
+                                 keys[0])
+            try:
+                base.replace(**dict(zip(keys, row)))
+            except ConfigError as err:
+                raise SweepError(f"{where}.{err.field}[{i}]: {str(err).partition(': ')[2]}", err.field) from None
+
+
 def _parse_seeds(seeds: Any) -> tuple[int, ...]:
     if not isinstance(seeds, list):
         raise SweepError(f"seeds: must be a list of integers >= 0, got {seeds!r}", "seeds")
@@ -284,9 +301,11 @@ def _parse_plot(plot: Any, grid_keys: list[str]) -> dict[str, Any]:
 
 
 def parse_sweep(doc: dict[str, Any], source: str = "sweep", base_dir: PathLike = ".") -> SweepSpec:
-    """Validate a parsed sweep file: unknown keys, empty lists and wrong types raise a
-    one-line :class:`SweepError` naming the key; ``[set]`` is applied to the scenario (and
-    validated) here, the grid values only when each point runs (a bad one fails its point)."""
+    """Validate a parsed sweep file: unknown keys, empty lists, wrong types, repeated grid
+    values and any value the config refuses (out of range, a misspelt choice) raise a one-line
+    :class:`SweepError` naming the key, before any point runs. ``[set]`` is applied to the
+    scenario here and each grid row checked on top of it; what only a run can refuse (a time
+    step above the rock's critical one, a hole on the edge) fails that point when it runs."""
     for key in doc:
         if key not in SWEEP_KEYS:
             raise SweepError(f"{key}: unknown sweep key (allowed: {', '.join(SWEEP_KEYS)})", key)
@@ -315,6 +334,7 @@ def parse_sweep(doc: dict[str, Any], source: str = "sweep", base_dir: PathLike =
         base = cfg.replace(**fixed) if fixed else cfg
     except ConfigError as err:
         raise SweepError(f"set.{err}", err.field) from None
+    _check_grid_values(base, axes)
     grid_keys = [k for _, keys, _ in axes for k in keys]
     plot = _parse_plot(doc["plot"], grid_keys) if "plot" in doc else {}
     return SweepSpec(name=name, description=doc.get("description", ""), scenario=scenario_ref,
@@ -521,6 +541,28 @@ def _connect(workers: Optional[int], scheduler: Optional[str], client: Any,
         cluster.close()
 
 
+# What a sweep writes in its directory, besides its figures (<y>_vs_<x>.png).
+SWEEP_FILES = {"sweep.toml", "summary.csv", "points"}
+
+
+def check_out_dir(out_dir: Path, source: Any = None) -> None:
+    """SweepError unless ``out_dir`` is new, empty or a sweep's directory (a rerun there skips
+    the finished points), and unless it holds the sweep file ``source`` itself, which the
+    sweep rewrites as ``sweep.toml``."""
+    if not out_dir.is_dir():
+        return
+    written = out_dir / "sweep.toml"
+    if source is not None and written.is_file() and Path(source).is_file() and written.samefile(source):
+        raise SweepError(f"out: {out_dir} holds the sweep file {source} the sweep would rewrite; "
+                         "choose another out directory", "out")
+    foreign = sorted(p.name for p in out_dir.iterdir()
+                     if p.name not in SWEEP_FILES and not p.name.startswith(".") and not p.name.endswith(".png"))
+    if foreign:
+        shown = ", ".join(foreign[:3]) + (", ..." if len(foreign) > 3 else "")
+        raise SweepError(f"out: {out_dir} is not empty and not a sweep directory (holds {shown}); "
+                         "choose another out directory", "out")
+
+
 def sweep(spec: Union[SweepSpec, PathLike], out: Optional[PathLike] = None, *,
           workers: Optional[int] = None, scheduler: Optional[str] = None, client: Any = None,
           threads: Optional[int] = None, progress: bool = True,
@@ -535,9 +577,14 @@ def sweep(spec: Union[SweepSpec, PathLike], out: Optional[PathLike] = None, *,
     point (bad value, divergence, a worker that died) is recorded and the others go on.
     ``runner`` is the task run per point (default :func:`run_point`, same signature).
     """
+    for name, value in (("workers", workers), ("threads", threads)):
+        if value is not None and (not isinstance(value, int) or isinstance(value, bool) or value < 1):
+            raise SweepError(f"{name}: must be an integer >= 1 or None (the machine's cores), got {value!r}", name)
+    source = None if isinstance(spec, SweepSpec) else spec
     if not isinstance(spec, SweepSpec):
         spec = load_sweep(spec)
     out_dir = Path(out) if out is not None else Path("sweeps") / spec.name
+    check_out_dir(out_dir, source)
     out_dir.mkdir(parents=True, exist_ok=True)
     from .io import atomic_write_text
 
