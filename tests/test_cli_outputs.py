@@ -154,3 +154,25 @@ def test_run_until_a_time_already_passed_is_refused(real_core):
     with pytest.raises(ConfigError, match=r"^until: 0.01 s is before"):
         sim.run(until=0.01)
     assert sim.run(until=0.03, snapshot_every=None, checkpoint_every=None).history["t"].iloc[-1] == pytest.approx(0.03)
+
+
+def test_threads_the_system_refuses_give_one_line_not_a_panic(real_core, tmp_path):
+    """3000 worker threads under a 3 GB address-space limit (their stacks alone need ~6 GB):
+    the core's pool cannot start, and the user gets the field, not rayon's panic."""
+    import resource
+    import subprocess
+    import sys
+
+    from conftest import cli_env
+
+    def limit() -> None:
+        resource.setrlimit(resource.RLIMIT_AS, (3 * 2**30, 3 * 2**30))
+
+    env = {**cli_env(), "RUST_BACKTRACE": "1"}
+    proc = subprocess.run([sys.executable, "-m", "hydrofrac.cli", "run", "quick", *TINY, "--set", "t_end=0.02",
+                           "--out", str(tmp_path / "r"), "--threads", "3000"], env=env, preexec_fn=limit,
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2, proc.stderr
+    assert "panicked" not in proc.stderr and "Traceback" not in proc.stderr
+    line, = proc.stderr.strip().splitlines()
+    assert line.startswith("hydrofrac: error: threads: cannot start 3000 worker threads"), line

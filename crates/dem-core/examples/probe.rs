@@ -76,6 +76,6 @@ fn main() {
         eat(x);
     }
     eat(sim.state.pressure);
-    eat(sim.elastic_energy());
+    eat(sim.elastic_energy().expect("elastic energy"));
     println!("checksum {h:016x} broken {}", sim.model.beams.n_broken());
 }

@@ -65,7 +65,7 @@ fn rigid_motion_breaks_nothing_and_stores_no_energy() {
         sim.invalidate_forces();
         sim.step(50).unwrap();
         assert_eq!(sim.model.beams.n_broken(), 0, "angle {angle}");
-        let energy = sim.elastic_energy();
+        let energy = sim.elastic_energy().unwrap();
         assert!(energy < 1e-6, "angle {angle}: elastic energy {energy} J after a rigid motion");
         let max_speed = sim.model.bodies.velocity.iter().map(|v| v.norm()).fold(0.0, f64::max);
         assert!(max_speed < 1e-9, "rigid motion set polygons moving: {max_speed} m/s");
@@ -87,11 +87,11 @@ fn energy_is_conserved_without_damping() {
         b.angular_velocity[i] = 1e-4 * (0.7 * phase).sin();
     }
     sim.invalidate_forces();
-    let e0 = sim.kinetic_energy() + sim.elastic_energy();
+    let e0 = sim.kinetic_energy() + sim.elastic_energy().unwrap();
     let mut worst: f64 = 0.0;
     for _ in 0..100 {
         sim.step(100).unwrap();
-        let e = sim.kinetic_energy() + sim.elastic_energy();
+        let e = sim.kinetic_energy() + sim.elastic_energy().unwrap();
         worst = worst.max((e - e0).abs() / e0);
     }
     assert!(worst < 1e-3, "relative energy error {worst:e}");
@@ -159,7 +159,7 @@ fn critical_time_step_is_enforced_and_safe() {
     stable.invalidate_forces();
     let e0 = stable.kinetic_energy();
     stable.step(3000).unwrap();
-    let e = stable.kinetic_energy() + stable.elastic_energy();
+    let e = stable.kinetic_energy() + stable.elastic_energy().unwrap();
     assert!((e - e0).abs() < 0.05 * e0, "energy went from {e0} to {e}: unstable at 0.9 dt_crit");
 }
 

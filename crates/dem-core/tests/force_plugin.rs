@@ -46,8 +46,8 @@ fn a_registered_law_adds_exactly_its_load_and_reports_its_name_and_energy() {
     let mut plain = sim(free_params(), lattice(6, 5, 4.8, 3));
     let mut with_gravity = sim(free_params(), lattice(6, 5, 4.8, 3));
     with_gravity.register_force_stage(Box::new(Gravity { g }));
-    plain.elastic_energy();
-    with_gravity.elastic_energy();
+    plain.elastic_energy().unwrap();
+    with_gravity.elastic_energy().unwrap();
     let bodies = &with_gravity.model.bodies;
     let mut potential = 0.0;
     for i in 0..bodies.len() {

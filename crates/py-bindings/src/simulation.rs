@@ -312,12 +312,12 @@ impl PySimulation {
     #[getter]
     fn elastic_energy(&mut self) -> PyResult<f64> {
         let sim = &mut self.sim;
-        guarded(|| Ok(sim.elastic_energy()))
+        guarded(|| sim.elastic_energy())
     }
     #[getter]
     fn beam_energy(&mut self) -> PyResult<f64> {
         let sim = &mut self.sim;
-        guarded(|| Ok(sim.elastic_energy()))?;
+        guarded(|| sim.elastic_energy())?;
         Ok(self.sim.state.beam_energy)
     }
     #[getter]
@@ -493,7 +493,7 @@ impl PySimulation {
     /// Energy of each force stage's last evaluation (J), by name.
     fn stage_energies<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let sim = &mut self.sim;
-        guarded(|| Ok(sim.elastic_energy()))?;
+        guarded(|| sim.elastic_energy())?;
         let d = PyDict::new(py);
         for (name, e) in self.sim.stage_energies() {
             d.set_item(name, e)?;

@@ -493,12 +493,14 @@ impl Simulation {
 
     // ----- read-outs -------------------------------------------------------------------
 
-    /// Beam strain energy plus the overlap-energy estimate of the current positions (J).
-    pub fn elastic_energy(&mut self) -> f64 {
+    /// Beam strain energy plus the overlap-energy estimate of the current positions (J). Forces
+    /// stale since the state was set are computed in the shared pool (an error if its threads
+    /// cannot start, as in a step).
+    pub fn elastic_energy(&mut self) -> Result<f64> {
         if self.state.forces_stale {
-            self.compute_forces();
+            shared_pool()?.install(|| self.compute_forces());
         }
-        self.state.beam_energy + self.state.contact_energy
+        Ok(self.state.beam_energy + self.state.contact_energy)
     }
 
     pub fn kinetic_energy(&self) -> f64 {
@@ -513,12 +515,26 @@ impl Simulation {
 
 }
 
-/// One rayon pool per process, sized by `rayon::current_num_threads()` when first needed (and
-/// again if that changes, e.g. a different `RAYON_NUM_THREADS` inside an enclosing pool).
+/// The worker count rayon would use: the enclosing pool's inside one, else `RAYON_NUM_THREADS`
+/// (0 or unset: the cores). Read without `rayon::current_num_threads()`, which outside a pool
+/// builds rayon's global pool and panics when the system refuses its threads.
+fn requested_threads() -> usize {
+    if rayon::current_thread_index().is_some() {
+        return rayon::current_num_threads();
+    }
+    std::env::var("RAYON_NUM_THREADS")
+        .ok()
+        .and_then(|v| v.trim().parse::<usize>().ok())
+        .filter(|&n| n > 0)
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+}
+
+/// One rayon pool per process, sized by [`requested_threads`] when first needed (and again if
+/// that changes, e.g. a different `RAYON_NUM_THREADS` inside an enclosing pool).
 fn shared_pool() -> Result<std::sync::Arc<rayon::ThreadPool>> {
     use std::sync::{Arc, Mutex};
     static POOL: Mutex<Option<Arc<rayon::ThreadPool>>> = Mutex::new(None);
-    let threads = rayon::current_num_threads();
+    let threads = requested_threads();
     let mut guard = POOL.lock().unwrap_or_else(|e| e.into_inner());
     if let Some(pool) = guard.as_ref().filter(|p| p.current_num_threads() == threads) {
         return Ok(pool.clone());
@@ -526,7 +542,10 @@ fn shared_pool() -> Result<std::sync::Arc<rayon::ThreadPool>> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
-        .map_err(|e| DemError::Solver(format!("cannot start {threads} threads: {e}")))?;
+        .map_err(|e| {
+            let why = format!("cannot start {threads} worker threads: {e} (allowed: fewer, by RAYON_NUM_THREADS or --threads)");
+            DemError::param("threads", why)
+        })?;
     let pool = Arc::new(pool);
     *guard = Some(pool.clone());
     Ok(pool)
