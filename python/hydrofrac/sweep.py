@@ -542,7 +542,7 @@ def _connect(workers: Optional[int], scheduler: Optional[str], client: Any,
 
 
 # What a sweep writes in its directory, besides its figures (<y>_vs_<x>.png).
-SWEEP_FILES = {"sweep.toml", "summary.csv", "points"}
+SWEEP_FILES = {"sweep.toml", "summary.csv", "summary.parquet", "points"}
 
 
 def check_out_dir(out_dir: Path, source: Any = None) -> None:
