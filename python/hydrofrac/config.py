@@ -158,6 +158,14 @@ class Config(BaseModel):
     checkpoint_every: Optional[float] = _f(60.0, "Interval between checkpoints (s); None = never", gt=0)
     vtk: bool = _f(True, "Write VTK files and a .pvd series with the run directory")
 
+    def __init__(self, **data: Any) -> None:
+        """``Config(nx=...)`` validates as ``replace`` does: a bad field raises a one-line
+        ConfigError naming it (``validate_config`` builds through here too)."""
+        try:
+            super().__init__(**_plain_scalars(data))
+        except ValidationError as err:
+            raise _error_from_pydantic(err) from None
+
     @field_validator("name")
     @classmethod
     def _name_is_a_file_name(cls, v: str) -> str:
@@ -308,11 +316,11 @@ def _plain_scalars(data: dict[str, Any]) -> dict[str, Any]:
 
 
 def validate_config(data: dict[str, Any]) -> Config:
-    """``Config.model_validate`` raising a one-line ConfigError instead of ValidationError."""
-    try:
-        return Config.model_validate(_plain_scalars(data))
-    except ValidationError as err:
-        raise _error_from_pydantic(err) from None
+    """A Config from a plain dict, raising a one-line ConfigError instead of ValidationError
+    (built by ``Config(**data)``: ``model_validate`` would wrap the error of ``__init__``)."""
+    if not isinstance(data, dict):
+        raise ConfigError(f"config: expected a table of keys, got {type(data).__name__}", "config")
+    return Config(**data)
 
 
 # ------------------------------------------------------------------ TOML
