@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Any, NoReturn, Optional, Sequence
 
 from .config import RESUMABLE_KEYS, Config, ConfigError, load_config
+from .io import foreign_entries, is_same_file
 
 EXIT_OK, EXIT_FAILURE, EXIT_USAGE, EXIT_INTERRUPTED, EXIT_TERMINATED = 0, 1, 2, 130, 143
 DEFAULT_SCENARIO = "fig11-cal"
@@ -65,9 +66,8 @@ def _check_out_dir(out: Path, force: bool) -> None:
             elif path.exists() or path.is_symlink():
                 path.unlink()
         return
-    foreign = sorted(p.name for p in out.iterdir() if p.name not in RUN_FILES and not p.name.startswith("."))
-    if foreign:
-        shown = ", ".join(foreign[:3]) + (", ..." if len(foreign) > 3 else "")
+    shown = foreign_entries(out, RUN_FILES)
+    if shown:
         raise UsageError(f"--out: {out} is not empty and not a run directory (holds {shown}); "
                          "choose another directory or pass --force")
     if (out / "checkpoint.h5").exists() or (out / "history.csv").exists():
@@ -78,14 +78,7 @@ def _check_out_dir(out: Path, force: bool) -> None:
 def _refuse_own_config(target: Optional[str], out: Path) -> None:
     """The run writes ``out/config.toml``: refuse when that is the config file being run,
     which the run would overwrite (with --force too: it is the user's input, not a run's)."""
-    if not target:
-        return
-    written = out / "config.toml"
-    try:
-        same = written.is_file() and Path(target).is_file() and written.samefile(target)
-    except OSError:
-        same = False
-    if same:
+    if target and is_same_file(out / "config.toml", target):
         raise UsageError(f"--out: {out} holds the config file {target} the run would overwrite "
                          "with its own; choose another --out")
 

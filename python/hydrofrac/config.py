@@ -190,7 +190,7 @@ class Config(BaseModel):
         for key in changes:
             if key not in type(self).model_fields:
                 raise ConfigError(_unknown_message(key), key)
-        return validate_config({**self.model_dump(), **_plain_scalars(changes)})
+        return validate_config({**self.model_dump(), **changes})
 
     def core_params(self) -> dict[str, Any]:
         """The flat dict for ``hydrofrac._core.Simulation`` (core keys only; None -> inf for

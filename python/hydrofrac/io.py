@@ -89,6 +89,24 @@ def atomic_write_text(path: PathLike, text: str) -> Path:
     return Path(path)
 
 
+# ------------------------------------------------------------------ output directories
+def is_same_file(a: PathLike, b: PathLike) -> bool:
+    """True when both paths exist and are one file (the input a run or sweep would rewrite)."""
+    try:
+        return Path(a).is_file() and Path(b).is_file() and Path(a).samefile(b)
+    except OSError:
+        return False
+
+
+def foreign_entries(directory: Path, own: set[str], own_suffix: Optional[str] = None) -> str:
+    """The first names in ``directory`` that its owner (a run, a sweep) did not write, ``own``
+    and names ending in ``own_suffix``; dot-files are ignored. '' when there are none."""
+    foreign = sorted(p.name for p in directory.iterdir()
+                     if p.name not in own and not p.name.startswith(".")
+                     and not (own_suffix and p.name.endswith(own_suffix)))
+    return ", ".join(foreign[:3]) + (", ..." if len(foreign) > 3 else "")
+
+
 # ------------------------------------------------------------------ data classes
 @dataclass
 class Snapshot:

@@ -250,8 +250,9 @@ def _check_grid_values(base: Config, axes: tuple) -> None:
     for name, keys, rows in axes:
         where = f"grid.{name}" if keys != (name,) else "grid"
         for i, row in enumerate(rows):
-            if rows.index(row) != i:
-                raise SweepError(f"{where}.{keys[0]}[{i}]: repeats [{rows.index(row)}] "
+            earlier = rows.index(row)  # rows may hold lists (a hole point): not hashable
+            if earlier != i:
+                raise SweepError(f"{where}.{keys[0]}[{i}]: repeats [{earlier}] "
                                  f"({', '.join(f'{k} = {v!r}' for k, v in zip(keys, row))}): the same point twice",
                                  keys[0])
             try:
@@ -549,16 +550,15 @@ def check_out_dir(out_dir: Path, source: Any = None) -> None:
     """SweepError unless ``out_dir`` is new, empty or a sweep's directory (a rerun there skips
     the finished points), and unless it holds the sweep file ``source`` itself, which the
     sweep rewrites as ``sweep.toml``."""
+    from .io import foreign_entries, is_same_file
+
     if not out_dir.is_dir():
         return
-    written = out_dir / "sweep.toml"
-    if source is not None and written.is_file() and Path(source).is_file() and written.samefile(source):
+    if source is not None and is_same_file(out_dir / "sweep.toml", source):
         raise SweepError(f"out: {out_dir} holds the sweep file {source} the sweep would rewrite; "
                          "choose another out directory", "out")
-    foreign = sorted(p.name for p in out_dir.iterdir()
-                     if p.name not in SWEEP_FILES and not p.name.startswith(".") and not p.name.endswith(".png"))
-    if foreign:
-        shown = ", ".join(foreign[:3]) + (", ..." if len(foreign) > 3 else "")
+    shown = foreign_entries(out_dir, SWEEP_FILES, own_suffix=".png")
+    if shown:
         raise SweepError(f"out: {out_dir} is not empty and not a sweep directory (holds {shown}); "
                          "choose another out directory", "out")
 
