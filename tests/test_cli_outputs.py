@@ -109,7 +109,7 @@ def test_api_mistakes_get_one_line_naming_the_field(real_core):
         quick.replace(nx=np.int64(1))
     with pytest.raises(ConfigError, match=r"^nX: unknown field \(did you mean 'nx'\?\)"):
         quick.replace(nX=6)
-    with pytest.raises(ConfigError, match=r"^nx: input should be greater than or equal to 2, got 1 \(allowed"):
+    with pytest.raises(ConfigError, match=r"^nx: must be >= 2, got 1 \(allowed"):
         hf.Config(nx=1)  # built directly: the same one line as replace()
     assert hf.Config(nx=np.int64(4)).nx == 4
     with pytest.raises(hf.sweep.SweepError, match=r"^workers: must be an integer >= 1"):

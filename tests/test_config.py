@@ -97,7 +97,7 @@ BAD_TOML = {
     "key in the wrong table": ("[fluid]\ndt = 5e-5\n", r"^dt: belongs in \[run\], not in \[fluid\]"),
     "wrong type": ('nx = "ten"\n', r"^nx: .*integer"),
     "float for int": ("nx = 2.5\n", r"^nx: .*integer"),
-    "negative modulus": ("young_modulus = -1.0\n", r"^young_modulus: .*greater than 0.*allowed: finite number > 0"),
+    "negative modulus": ("young_modulus = -1.0\n", r"^young_modulus: must be > 0, got -1.0 \(allowed: finite number > 0"),
     "dt nan": ("dt = nan\n", r"^dt: .*finite"),
     "fluid_model typo": ('fluid_model = "colum"\n', r"^fluid_model: .*allowed: one of 'none'"),
     "loading typo": ('loading = "quasistatic"\n', r"^loading: .*allowed: one of 'dynamic', 'quasi_static'\)$"),
@@ -108,8 +108,12 @@ BAD_TOML = {
     "damping factor above one": ("quasi_static_damping_factor = 1.5\n", r"^quasi_static_damping_factor: .*<= 1"),
     "bool as int": ("leakoff = 1\n", r"^leakoff: .*bool"),
     "hole wrong length": ("hole = [1.0]\n", r"^hole\[1\]: "),
-    "negative t_end": ("t_end = -1.0\n", r"^t_end: .*greater than 0"),
-    "negative pump rate": ("[fluid]\ncolumn_pump_rate = -0.01\n", r"^column_pump_rate: .*greater than or equal to 0"),
+    "negative t_end": ("t_end = -1.0\n", r"^t_end: must be > 0"),
+    "negative pump rate": ("[fluid]\ncolumn_pump_rate = -0.01\n", r"^column_pump_rate: must be >= 0"),
+    # Scales whose products (mass, inertia, stiffness) would leave floating-point range.
+    "tiny cell": ("cell = 1e-300\n", r"^cell: must be >= 1e-30, got 1e-300 \(allowed: finite number >= 1e-30 and <= 1e\+30\)$"),
+    "huge density": ("density = 1e300\n", r"^density: must be <= 1e\+30"),
+    "tiny thickness": ("thickness = 1e-300\n", r"^thickness: must be >= 1e-30"),
 }
 
 

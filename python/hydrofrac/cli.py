@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Any, NoReturn, Optional, Sequence
 
 from .config import RESUMABLE_KEYS, Config, ConfigError, load_config
-from .io import foreign_entries, is_same_file
+from .io import RUN_FIGURES, foreign_entries, is_same_file
 
 EXIT_OK, EXIT_FAILURE, EXIT_USAGE, EXIT_INTERRUPTED, EXIT_TERMINATED = 0, 1, 2, 130, 143
 DEFAULT_SCENARIO = "fig11-cal"
@@ -21,10 +21,7 @@ DEFAULT_SCENARIO = "fig11-cal"
 # else in --out means it is someone else's directory.
 RUN_DATA_FILES = {"config.toml", "history.csv", "events.csv", "snapshots.h5", "summary.json",
                   "checkpoint.h5", "fracture.pvd", "vtk"}
-RUN_FIGURES = {"histories.png", "growth.png", "injection_pressure.png", "leakoff.png",
-               "fracture_map.png", "fracture_alone.png", "box_counting.png", "pore_pressure.png",
-               "fracture.gif"}
-RUN_FILES = RUN_DATA_FILES | RUN_FIGURES
+RUN_FILES = RUN_DATA_FILES | set(RUN_FIGURES.values())
 
 
 class UsageError(Exception):

@@ -80,7 +80,7 @@ class Config(BaseModel):
     # --- tessellation
     nx: int = _f(25, "Number of lattice cells (polygons) along x (-)", ge=2, le=2000)
     ny: int = _f(25, "Number of lattice cells (polygons) along y (-)", ge=2, le=2000)
-    cell: float = _f(4.8, "Side of a lattice cell (m); 25 x 4.8 m = 120 m domain", gt=0)
+    cell: float = _f(4.8, "Side of a lattice cell (m); 25 x 4.8 m = 120 m domain", ge=1e-30, le=1e30)
     seed: int = _f(1, "Seed of the Voronoi sites (-)", ge=0, le=2**63 - 1)
     jitter: float = _f(1.0, "Fraction of the cell over which the Voronoi site is random (-)", ge=0, le=1)
     # --- rock (Table I); the core parameters' defaults, ranges and descriptions are the core's
@@ -289,6 +289,10 @@ def _allowed(name: str) -> str:
     return out + (", or omit for none" if optional else "")
 
 
+_BOUND_ERRORS = {"greater_than": ("gt", ">"), "greater_than_equal": ("ge", ">="),
+                 "less_than": ("lt", "<"), "less_than_equal": ("le", "<=")}
+
+
 def _error_from_pydantic(err: ValidationError) -> ConfigError:
     first = err.errors()[0]
     loc = first.get("loc") or ("config",)
@@ -300,6 +304,9 @@ def _error_from_pydantic(err: ValidationError) -> ConfigError:
         value = first.get("input")
         text = first["msg"].removeprefix("Value error, ")  # a validator's own message
         text = text[0].lower() + text[1:] if text else text
+        bound = _BOUND_ERRORS.get(first["type"])
+        if bound is not None:  # pydantic prints 1e-30 as 0.000...001
+            text = f"must be {bound[1]} {first['ctx'][bound[0]]:g}"
         allowed = _allowed(field)
         msg = f"{where}: {text}, got {value!r}" + (f" (allowed: {allowed})" if allowed else "")
     more = len(err.errors()) - 1

@@ -26,6 +26,17 @@ from .config import Config, parse_config_text
 __all__ = ["Result", "Snapshot", "load_result", "atomic_path", "atomic_write_text", "HistoryFile",
            "HISTORY_COLUMNS", "EVENT_COLUMNS"]
 
+#: The figures ``hydrofrac.plotting.plot_run`` may write into a run directory, by the key
+#: plot_run uses (one source: the CLI counts them as run files; plot_run looks its names up
+#: here). Kept free of matplotlib so the CLI can read it without importing the plotting.
+RUN_FIGURES: dict[str, str] = {
+    "histories": "histories.png", "growth": "growth.png",
+    "injection_pressure": "injection_pressure.png", "leakoff": "leakoff.png",
+    "fracture_map": "fracture_map.png", "fracture_alone": "fracture_alone.png",
+    "box_counting": "box_counting.png", "pore_pressure": "pore_pressure.png",
+    "fracture_gif": "fracture.gif",
+}
+
 HISTORY_COLUMNS = ["t", "step", "p", "area", "perimeter", "V", "V_lost", "q_lost", "V_injected",
                    "n_broken", "kinetic_energy", "elastic_energy", "phase"]
 EVENT_COLUMNS = ["time", "step", "beam", "i", "j", "mode", "x", "y", "energy"]

@@ -21,6 +21,7 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch, Polygon
 
 from . import analysis
+from .io import RUN_FIGURES
 
 __all__ = ["fracture_map", "fracture_alone", "histories", "pore_pressure_map",
            "injection_pressure", "leakoff_panels", "growth", "growth_window", "box_counting_plot", "fracture_gif",
@@ -445,26 +446,26 @@ def plot_run(run, out_dir: Optional[Union[str, os.PathLike]] = None) -> list[Pat
     written: list[Path] = []
     jobs: list[tuple[str, Callable[[], Figure]]] = []
     if history is not None and len(history):
-        jobs.append(("histories.png", lambda: histories(res)))
+        jobs.append((RUN_FIGURES["histories"], lambda: histories(res)))
         events = _get(res, "events")
         if not _is_injection(res) and events is not None and len(events) and "n_broken" in history:
-            jobs.append(("growth.png", lambda: growth(res)))
+            jobs.append((RUN_FIGURES["growth"], lambda: growth(res)))
         if _is_injection(res):
-            jobs.append(("injection_pressure.png", lambda: injection_pressure(res)))
-            jobs.append(("leakoff.png", lambda: leakoff_panels(res)))
+            jobs.append((RUN_FIGURES["injection_pressure"], lambda: injection_pressure(res)))
+            jobs.append((RUN_FIGURES["leakoff"], lambda: leakoff_panels(res)))
     if snaps:
-        jobs.append(("fracture_map.png", lambda: fracture_map(res)))
+        jobs.append((RUN_FIGURES["fracture_map"], lambda: fracture_map(res)))
         if len(_boundary(snaps[-1])) >= 3:
-            jobs.append(("fracture_alone.png", lambda: fracture_alone(res)))
+            jobs.append((RUN_FIGURES["fracture_alone"], lambda: fracture_alone(res)))
             try:
                 fit = analysis.box_counting_dimension(_boundary(snaps[-1]), closed=True)
-                jobs.append(("box_counting.png", lambda: box_counting_plot(fit)))
+                jobs.append((RUN_FIGURES["box_counting"], lambda: box_counting_plot(fit)))
             except ValueError:
                 pass
         if any(_get(s, "pore_pressure") is not None for s in snaps):
-            jobs.append(("pore_pressure.png", lambda: pore_pressure_map(res)))
+            jobs.append((RUN_FIGURES["pore_pressure"], lambda: pore_pressure_map(res)))
     for name, make in jobs:
         written.append(_save(make(), out / name))
     if snaps:
-        written.append(fracture_gif(res, out / "fracture.gif"))
+        written.append(fracture_gif(res, out / RUN_FIGURES["fracture_gif"]))
     return written

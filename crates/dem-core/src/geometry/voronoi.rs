@@ -111,12 +111,16 @@ pub fn tessellate(nx: usize, ny: usize, cell: f64, jitter: f64, seed: u64) -> Re
     if !(cell.is_finite() && cell > 0.0) {
         return Err(DemError::param("cell", format!("must be finite and > 0, got {cell}")));
     }
+    // The same plausibility range as the other scales (model::spec::SCALE).
+    if !(1e-30..=1e30).contains(&cell) {
+        return Err(DemError::param("cell", format!("must be within 1e-30 and 1e30 m, got {cell:e}")));
+    }
     if !(0.0..=1.0).contains(&jitter) {
         return Err(DemError::param("jitter", format!("must be in [0, 1], got {jitter}")));
     }
     let (x1, y1) = (nx as f64 * cell, ny as f64 * cell);
-    if !(x1.is_finite() && y1.is_finite()) {
-        return Err(DemError::param("cell", format!("domain {nx} x {ny} x {cell} overflows")));
+    if !(x1 <= 1e30 && y1 <= 1e30) {
+        return Err(DemError::param("cell", format!("domain {nx} x {ny} x {cell:e} m is wider than 1e30 m")));
     }
     let domain = [0.0, 0.0, x1, y1];
     let n = nx * ny;

@@ -40,6 +40,11 @@ const POSITIVE: Domain = real(0.0, false, f64::INFINITY, false);
 const NON_NEGATIVE: Domain = real(0.0, true, f64::INFINITY, false);
 /// (0, 1]: a strain threshold, or a fraction of another field.
 const FRACTION: Domain = real(0.0, false, 1.0, true);
+/// A scale of the model (a length, a density) between 1e-30 and 1e30 in SI units: far beyond
+/// any rock, and small enough that the products the model forms (mass ~ density cell^2
+/// thickness, moment of inertia ~ mass cell^2, stiffness ~ E thickness) stay inside
+/// floating-point range, so a typo gets a one-line error instead of a NaN at step 0.
+pub const SCALE: Domain = real(1e-30, true, 1e30, true);
 const SEED: Domain = Domain::Integer { min: 0, max: i64::MAX as u64 };
 
 macro_rules! spec {
@@ -54,8 +59,8 @@ macro_rules! spec {
 /// Every parameter of the core, grouped as in the config file.
 pub const PARAM_SPEC: &[ParamSpec] = &[
     // rock (Table I)
-    spec!(thickness, "m", POSITIVE, "Slab thickness h"),
-    spec!(density, "kg/m^3", POSITIVE, "Rock density"),
+    spec!(thickness, "m", SCALE, "Slab thickness h"),
+    spec!(density, "kg/m^3", SCALE, "Rock density"),
     spec!(young_modulus, "Pa", POSITIVE, "Tensile Young modulus E of the beams"),
     spec!(shear_modulus, "Pa", POSITIVE, "Shear modulus G of the beams"),
     spec!(granular_modulus, "Pa", POSITIVE, "Granular modulus Y of the overlap repulsion, Eq. (5)"),
@@ -304,10 +309,10 @@ mod tests {
                 Domain::Real { min, min_inclusive, max, max_inclusive } => {
                     let mut v = vec![f64::NAN];
                     if min.is_finite() {
-                        v.push(if min_inclusive { min - 1e-9 } else { min });
+                        v.push(if min_inclusive { min.next_down() } else { min });
                     }
                     if max.is_finite() {
-                        v.push(if max_inclusive { max + 1e-9 } else { max });
+                        v.push(if max_inclusive { max.next_up() } else { max });
                     }
                     v.into_iter().map(Value::Float).collect::<Vec<_>>()
                 }

@@ -168,6 +168,11 @@ fn bad_inputs_are_errors() {
     assert_eq!(field(tessellate(3, 3, -1.0, 0.5, 0)), "cell");
     assert_eq!(field(tessellate(3, 3, f64::NAN, 0.5, 0)), "cell");
     assert_eq!(field(tessellate(3, 3, f64::INFINITY, 0.5, 0)), "cell");
+    // Outside the plausible scales a cell's area or the extent leaves floating-point range.
+    assert_eq!(field(tessellate(3, 3, 1e-300, 0.5, 0)), "cell");
+    assert_eq!(field(tessellate(3, 3, 1e300, 0.5, 0)), "cell");
+    assert_eq!(field(tessellate(1000, 3, 1e28, 0.5, 0)), "cell");
+    assert!(tessellate(3, 3, 1e-30, 0.5, 0).is_ok() && tessellate(3, 3, 3e29, 0.5, 0).is_ok());
     assert_eq!(field(tessellate(3, 3, 1.0, 1.5, 0)), "jitter");
     assert_eq!(field(tessellate(3, 3, 1.0, -0.1, 0)), "jitter");
     assert_eq!(field(tessellate(3, 3, 1.0, f64::NAN, 0)), "jitter");
