@@ -32,6 +32,20 @@ def test_a_bundled_name_means_the_scenario_beside_a_file_of_that_name(tmp_path, 
     assert resolve_config("./quick") == hf.Config().replace(name="quick")
 
 
+def test_a_bundled_sweep_or_its_scenario_is_not_shadowed_by_a_file_of_that_name(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "fig6").mkdir()  # e.g. left by `hydrofrac sweep fig6 --out fig6`
+    assert hf.sweep.load_sweep("fig6").name == "fig6"
+    # a sweep file whose scenario is bundled, beside a folder of that scenario's name
+    (tmp_path / "fig4-cal").mkdir()
+    (tmp_path / "mine.toml").write_text('name = "mine"\nscenario = "fig4-cal"\nseeds = [1]\n'
+                                        '[grid]\nnx = [6]\n')
+    assert hf.sweep.load_sweep("mine.toml").scenario == "fig4-cal"
+    # a bare name nothing bundled has is still found as a file
+    (tmp_path / "other").write_text('name = "other"\nscenario = "fig4-cal"\nseeds = [1]\n[grid]\nnx = [6]\n')
+    assert hf.sweep.load_sweep("other").name == "other"
+
+
 def test_every_file_a_run_writes_marks_it_as_a_run_directory(real_core, cli, tmp_path):
     out = tmp_path / "r"
     assert cli("run", "quick", *TINY, "--set", "t_end=0.05", "--out", out)[0] == 0

@@ -61,6 +61,19 @@ def test_factors_are_seeded_and_reproducible():
     assert np.array_equal(rock_a, rock_b)
 
 
+def test_core_takes_threshold_seed_none_as_the_rocks_seed():
+    """The core's schema marks threshold_seed optional: None means the rock's seed, exactly as
+    leaving the key out does (whichever order the keys come in)."""
+    params = _rock(threshold_distribution="weibull", seed=7).core_params()
+    assert "threshold_seed" not in params
+    omitted = hf._core.Simulation(params).beams()["threshold_factor"]
+    for ordered in ({"threshold_seed": None, **params}, {**params, "threshold_seed": None}):
+        assert np.array_equal(hf._core.Simulation(ordered).beams()["threshold_factor"], omitted)
+    given = hf._core.Simulation({**params, "threshold_seed": 7}).beams()["threshold_factor"]
+    assert np.array_equal(given, omitted)
+    assert not np.array_equal(hf._core.Simulation({**params, "threshold_seed": 8}).beams()["threshold_factor"], omitted)
+
+
 def test_bad_distribution_values_name_the_field():
     with pytest.raises(ValueError, match="threshold_distribution"):
         _rock(threshold_distribution="gauss")

@@ -244,7 +244,7 @@ BAD_SWEEPS = {
     # refused by the config before any point runs (hours of good points must not go first)
     "grid_choice_typo": ('scenario = "quick"\nseeds = [1]\n[grid]\nloading = ["dynamic", "quasistatic"]\n',
                          "grid.loading[1]: input should be 'dynamic' or 'quasi_static'"),
-    "grid_out_of_range": ('scenario = "quick"\nseeds = [1]\n[grid]\nnx = [8, -1]\n', "grid.nx[1]: input should be"),
+    "grid_out_of_range": ('scenario = "quick"\nseeds = [1]\n[grid]\nnx = [8, -1]\n', "grid.nx[1]: must be >= 2, got -1"),
     "grid_nan": ('scenario = "quick"\nseeds = [1]\n[grid]\nt_end = [nan]\n', "grid.t_end[0]"),
     "linked_out_of_range": ('scenario = "quick"\nseeds = [1]\n[grid.size]\nnx = [8, 9]\nny = [8, 0]\n',
                             "grid.size.ny[1]"),

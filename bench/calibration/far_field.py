@@ -28,7 +28,8 @@ if "--confine" in args:
 n = int(args[0]) if len(args) > 0 else 30
 radius = float(args[1]) if len(args) > 1 else 12.0
 increments = [float(x) * 1e6 for x in args[2:]] or [5e6, 10e6, 20e6]
-rock = hf.scenario("fig7-cal").replace(sigma_x=confinement, sigma_y=confinement, settle_max_time=2.0)
+# column_pump_rate = 0: the pump belongs to the column law, and this probe fills the disc at constant p.
+rock = hf.scenario("fig7-cal").replace(sigma_x=confinement, sigma_y=confinement, settle_max_time=2.0, column_pump_rate=0.0)
 
 
 def opened(boundary: str, p: float) -> tuple[float, float, float, hf.Config]:

@@ -20,7 +20,7 @@ import hydrofrac as hf
 
 name, n = sys.argv[1], int(sys.argv[2])
 overrides = {k: json.loads(v) for k, v in (a.split("=", 1) for a in sys.argv[3:])}
-cfg = hf.scenario(name).replace(nx=n, ny=n, fluid_model="none", t_end=0.01, **overrides)
+cfg = hf.scenario(name).replace(nx=n, ny=n, fluid_model="none", column_pump_rate=0.0, t_end=0.01, **overrides)
 start = time.time()
 sim = hf.Simulation(cfg)
 built = np.asarray(sim.positions)[:, :2].copy()

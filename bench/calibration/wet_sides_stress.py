@@ -23,9 +23,11 @@ name, seed = sys.argv[1], int(sys.argv[2])
 # The clock lands every 0.1 s, the records' interval (docs/MODEL.md §11): the 55x55 runs of
 # docs/CALIBRATION.md were measured so.
 cfg = hf.scenario(name).replace(seed=seed, quasi_static_sync_every=0.1)
-if len(sys.argv) > 3:
-    cfg = cfg.replace(nx=int(sys.argv[3]), ny=int(sys.argv[3]))
-overrides = {k: json.loads(v) for k, v in (a.split("=", 1) for a in sys.argv[4:])}
+rest = sys.argv[3:]
+if rest and "=" not in rest[0]:  # the optional N (an N x N window) before any key=value
+    cfg = cfg.replace(nx=int(rest[0]), ny=int(rest[0]))
+    rest = rest[1:]
+overrides = {k: json.loads(v) for k, v in (a.split("=", 1) for a in rest)}
 cfg = cfg.replace(**overrides)
 start = time.time()
 sim = hf.Simulation(cfg)

@@ -40,7 +40,8 @@ def opening(sigma_x: float, p: float) -> tuple[float, float, int, float]:
     """(area just after the cut, area at the end, beams cut, area 0.5 s before the end) for the
     pre-cut crack at pressure p."""
     cfg = hf.scenario("fig8c-cal").replace(
-        nx=n, ny=n, seed=seed, jitter=jitter, sigma_x=sigma_x, fluid_model="constant", p0=p, threshold_tensile=1.0,
+        nx=n, ny=n, seed=seed, jitter=jitter, sigma_x=sigma_x, fluid_model="constant", p0=p, column_pump_rate=0.0,
+        threshold_tensile=1.0,
         threshold_shear=1.0, threshold_angle=1.0, loading="dynamic", stop_at_equilibrium=False,
         stop_at_breakthrough=False, t_end=t_end)
     sim = hf.Simulation(cfg)

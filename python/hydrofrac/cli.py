@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Any, NoReturn, Optional, Sequence
 
 from .config import RESUMABLE_KEYS, Config, ConfigError, load_config
-from .io import RUN_FIGURES, foreign_entries, is_same_file
+from .io import RUN_FIGURES, foreign_entries, is_same_file, names_a_file
 
 EXIT_OK, EXIT_FAILURE, EXIT_USAGE, EXIT_INTERRUPTED, EXIT_TERMINATED = 0, 1, 2, 130, 143
 DEFAULT_SCENARIO = "fig11-cal"
@@ -142,9 +142,7 @@ def resolve_config(target: Optional[str], sets: Sequence[str] = ()) -> Config:
 
     target = target or DEFAULT_SCENARIO
     path = Path(target)
-    # A bundled name means the scenario even where a file or folder of that name sits in the
-    # working directory (write ./quick or quick.toml for the file).
-    as_file = path.suffix == ".toml" or any(sep in target for sep in (os.sep, os.altsep) if sep)
+    as_file = names_a_file(target)  # a bundled name means the scenario, ./quick the file
     if target in scenario_names() and not as_file:
         cfg = scenario(target)
     elif as_file or path.exists():
@@ -460,7 +458,8 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--set", action="append", metavar="NAME=VALUE")
     v.set_defaults(func=cmd_validate)
     sw = sub.add_parser("sweep", help="run an ensemble of runs on Dask (docs/SWEEPS.md)")
-    sw.add_argument("sweep", help="sweep TOML file or bundled sweep name (fig6, fig8, fig8-swap)")
+    from .sweep import sweep_names
+    sw.add_argument("sweep", help=f"sweep TOML file or bundled sweep name ({', '.join(sweep_names())})")
     sw.add_argument("--out", help="sweep directory (default sweeps/<name>; a rerun skips finished points)")
     sw.add_argument("--workers", help="worker processes of the local cluster (default: the cores)")
     sw.add_argument("--scheduler", metavar="ADDRESS", help="submit to this Dask scheduler instead")

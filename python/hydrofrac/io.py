@@ -109,6 +109,13 @@ def is_same_file(a: PathLike, b: PathLike) -> bool:
         return False
 
 
+def names_a_file(target: str) -> bool:
+    """Whether a command-line target is written as a file (``x.toml``, ``./x``, ``dir/x``). A bare
+    name means the bundled scenario or sweep of that name even where a file or folder of that
+    name sits in the working directory; only a bare name nothing bundled has is looked up as a file."""
+    return target.endswith(".toml") or any(sep in target for sep in (os.sep, os.altsep) if sep)
+
+
 def foreign_entries(directory: Path, own: set[str], own_suffix: Optional[str] = None) -> str:
     """The first names in ``directory`` that its owner (a run, a sweep) did not write, ``own``
     and names ending in ``own_suffix``; dot-files are ignored. '' when there are none."""

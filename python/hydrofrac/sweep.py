@@ -32,6 +32,7 @@ from typing import Any, Callable, Iterator, Optional, Union
 import numpy as np
 
 from .config import Config, ConfigError, load_config, tomllib
+from .io import names_a_file
 
 if typing.TYPE_CHECKING:
     import pandas as pd
@@ -129,15 +130,11 @@ def sweep_names() -> list[str]:
     return sorted(_bundled())
 
 
-def _looks_like_path(target: str) -> bool:
-    return target.endswith(".toml") or os.sep in target or Path(target).exists()
-
-
 def load_sweep(target: PathLike, scenario: Optional[str] = None) -> SweepSpec:
     """A bundled sweep name or a sweep TOML file, validated (see :func:`parse_sweep`).
     ``scenario`` replaces the file's scenario (e.g. to try a bundled sweep on another config)."""
     target = str(target)
-    if _looks_like_path(target):
+    if names_a_file(target) or (target not in _bundled() and Path(target).exists()):
         path = Path(target)
         try:
             text = path.read_text(encoding="utf-8")
@@ -163,7 +160,7 @@ def load_sweep(target: PathLike, scenario: Optional[str] = None) -> SweepSpec:
 def _resolve_scenario(value: str, base_dir: Path) -> tuple[str, Config]:
     from .scenarios import scenario, scenario_names
 
-    if _looks_like_path(value) or (base_dir / value).exists():
+    if names_a_file(value) or (value not in scenario_names() and (base_dir / value).exists()):
         path = Path(value) if Path(value).is_absolute() else base_dir / value
         return str(path.resolve()), load_config(path)
     if value in scenario_names():

@@ -106,10 +106,12 @@ fn parse_params(dict: &Bound<'_, PyDict>) -> PyResult<(Params, Lattice)> {
                 }
                 lattice.seed = s as u64;
                 // The per-beam threshold factors follow the rock's seed unless given apart.
-                if !dict.contains("threshold_seed")? {
+                if dict.get_item("threshold_seed")?.is_none_or(|t| t.is_none()) {
                     params.threshold_seed = s as u64;
                 }
             }
+            // None: the rock's seed, as if the key were left out (set by "seed" above).
+            "threshold_seed" if v.is_none() => {}
             "cell" | "jitter" => {
                 let x: f64 = v.extract().map_err(|_| param_error(&key, format!("must be a number, got {v}")))?;
                 if key == "cell" { lattice.cell = x } else { lattice.jitter = x }
