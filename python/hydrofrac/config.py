@@ -80,7 +80,8 @@ class Config(BaseModel):
     # --- tessellation
     nx: int = _f(25, "Number of lattice cells (polygons) along x (-)", ge=2, le=2000)
     ny: int = _f(25, "Number of lattice cells (polygons) along y (-)", ge=2, le=2000)
-    cell: float = _f(4.8, "Side of a lattice cell (m); 25 x 4.8 m = 120 m domain", ge=1e-30, le=1e30)
+    cell: float = _f(4.8, "Side of a lattice cell (m); 25 x 4.8 m = 120 m domain",
+                     ge=CORE_SPEC["thickness"]["min"], le=CORE_SPEC["thickness"]["max"])  # the core's scale range
     seed: int = _f(1, "Seed of the Voronoi sites (-)", ge=0, le=2**63 - 1)
     jitter: float = _f(1.0, "Fraction of the cell over which the Voronoi site is random (-)", ge=0, le=1)
     # --- rock (Table I); the core parameters' defaults, ranges and descriptions are the core's

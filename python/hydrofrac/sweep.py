@@ -32,7 +32,7 @@ from typing import Any, Callable, Iterator, Optional, Union
 import numpy as np
 
 from .config import Config, ConfigError, load_config, tomllib
-from .io import names_a_file
+from .io import atomic_path, atomic_write_text, foreign_entries, is_same_file, names_a_file
 
 if typing.TYPE_CHECKING:
     import pandas as pd
@@ -402,7 +402,6 @@ def read_record(point_dir: PathLike) -> Optional[dict[str, Any]]:
 
 
 def _write_record(point_dir: Path, record: dict[str, Any]) -> None:
-    from .io import atomic_write_text
 
     atomic_write_text(point_dir / RECORD_NAME, json.dumps(record, indent=2, default=str) + "\n")
 
@@ -486,7 +485,6 @@ def summary_frame(spec: SweepSpec, points: list[SweepPoint], records: dict[str, 
 def write_summary(frame: "pd.DataFrame", out_dir: Path, grid_keys: list[str]) -> None:
     """``summary.csv`` and ``summary.parquet`` (atomically); a grid column mixing types is
     written as text in the parquet file."""
-    from .io import atomic_path
 
     with atomic_path(out_dir / "summary.csv") as tmp:
         frame.to_csv(tmp, index=False)
@@ -547,7 +545,6 @@ def check_out_dir(out_dir: Path, source: Any = None) -> None:
     """SweepError unless ``out_dir`` is new, empty or a sweep's directory (a rerun there skips
     the finished points), and unless it holds the sweep file ``source`` itself, which the
     sweep rewrites as ``sweep.toml``."""
-    from .io import foreign_entries, is_same_file
 
     if not out_dir.is_dir():
         return
@@ -583,7 +580,6 @@ def sweep(spec: Union[SweepSpec, PathLike], out: Optional[PathLike] = None, *,
     out_dir = Path(out) if out is not None else Path("sweeps") / spec.name
     check_out_dir(out_dir, source)
     out_dir.mkdir(parents=True, exist_ok=True)
-    from .io import atomic_write_text
 
     atomic_write_text(out_dir / "sweep.toml", spec.to_toml())
     points = spec.points()

@@ -16,6 +16,7 @@ use super::clip::MAX_VERTICES;
 use super::rng::SplitMix64;
 use super::{polygon, Vec2};
 use crate::error::{DemError, Result};
+use crate::model::spec::{SCALE_MAX, SCALE_MIN};
 
 /// The four sides of the domain rectangle.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -112,15 +113,15 @@ pub fn tessellate(nx: usize, ny: usize, cell: f64, jitter: f64, seed: u64) -> Re
         return Err(DemError::param("cell", format!("must be finite and > 0, got {cell}")));
     }
     // The same plausibility range as the other scales (model::spec::SCALE).
-    if !(1e-30..=1e30).contains(&cell) {
-        return Err(DemError::param("cell", format!("must be within 1e-30 and 1e30 m, got {cell:e}")));
+    if !(SCALE_MIN..=SCALE_MAX).contains(&cell) {
+        return Err(DemError::param("cell", format!("must be within {SCALE_MIN:e} and {SCALE_MAX:e} m, got {cell:e}")));
     }
     if !(0.0..=1.0).contains(&jitter) {
         return Err(DemError::param("jitter", format!("must be in [0, 1], got {jitter}")));
     }
     let (x1, y1) = (nx as f64 * cell, ny as f64 * cell);
-    if !(x1 <= 1e30 && y1 <= 1e30) {
-        return Err(DemError::param("cell", format!("domain {nx} x {ny} x {cell:e} m is wider than 1e30 m")));
+    if !(x1 <= SCALE_MAX && y1 <= SCALE_MAX) {
+        return Err(DemError::param("cell", format!("domain {nx} x {ny} x {cell:e} m is wider than {SCALE_MAX:e} m")));
     }
     let domain = [0.0, 0.0, x1, y1];
     let n = nx * ny;

@@ -44,7 +44,11 @@ const FRACTION: Domain = real(0.0, false, 1.0, true);
 /// any rock, and small enough that the products the model forms (mass ~ density cell^2
 /// thickness, moment of inertia ~ mass cell^2, stiffness ~ E thickness) stay inside
 /// floating-point range, so a typo gets a one-line error instead of a NaN at step 0.
-pub const SCALE: Domain = real(1e-30, true, 1e30, true);
+pub const SCALE: Domain = real(SCALE_MIN, true, SCALE_MAX, true);
+/// The bounds of [`SCALE`], also the lattice cell's (`geometry::voronoi::tessellate`).
+pub const SCALE_MIN: f64 = 1e-30;
+/// See [`SCALE_MIN`].
+pub const SCALE_MAX: f64 = 1e30;
 const SEED: Domain = Domain::Integer { min: 0, max: i64::MAX as u64 };
 
 macro_rules! spec {
