@@ -160,6 +160,7 @@ def test_scenarios_follow_the_paper():
     assert (fig4.nx, fig4.ny, fig4.sigma_x, fig4.sigma_y, fig4.fluid_model, fig4.p0) == (
         20, 20, 0.0, 0.0, "column", 47e6)
     assert fig4.target_volume is not None and fig4.target_volume > 0
+    assert fig4.stop_at_equilibrium  # an arrest below the stop volume ends the run
     assert fig7.stop_at_equilibrium and fig7.t_end == 1800.0 and fig7.nx == 20
     for name, sx in (("fig8a", 34.5e6), ("fig8b", 69e6), ("fig8c", 103.5e6)):
         c = hf.scenario(name)

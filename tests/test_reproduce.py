@@ -54,6 +54,52 @@ def test_cli_quick_subset_writes_runs_figures_and_keeps_the_rest_of_the_doc(real
     assert re.match(r"\d+\.\d MPa, within 5 % of it from t = [\d.]+ s; stopped at 0\.2 s", rows["fig7"][2]), rows["fig7"]
 
 
+
+def test_a_rerun_reuses_finished_runs_resumes_an_interrupted_one_and_reruns_the_rest(real_core, cli, tmp_path):
+    import pandas as pd
+
+    doc = tmp_path / "R.md"
+
+    def reproduce(out, cells=6, **kw):
+        lines = []
+        rp.reproduce(out, quick=True, only=["fig7"], cells=cells, t_end=0.2, doc=doc,
+                     log=lines.append, **kw)
+        return lines, table_rows(doc.read_text())["fig7"]
+
+    out = tmp_path / "out"
+    lines, first = reproduce(out)
+    assert not any("reusing" in line or "resuming" in line for line in lines)
+    history = (out / "fig7" / "history.csv").read_bytes()
+    lines, again = reproduce(out)
+    assert sum("reusing the finished run" in line for line in lines) == 2  # fig7 and fig7-cal
+    assert again == first and (out / "fig7" / "history.csv").read_bytes() == history
+
+    # Interrupted half way, with a checkpoint: resumed, and it ends as the uninterrupted run.
+    cfg = rp.shrink(hf.scenario("fig7"), rp.scale_for(True, cells=6, t_end=0.2))
+    part = tmp_path / "part"
+    sim = hf.Simulation(cfg)
+    sim.run(until=0.1, out_dir=part / "fig7")
+    sim.checkpoint(part / "fig7" / "checkpoint.h5")
+    lines, resumed = reproduce(part)
+    assert any("fig7: resuming at t = 0.1 s" in line for line in lines), lines
+    assert resumed == first
+    whole, cont = hf.load_result(out / "fig7"), hf.load_result(part / "fig7")
+    pd.testing.assert_frame_equal(cont.history, whole.history)
+    pd.testing.assert_frame_equal(cont.events, whole.events)
+
+    # Another config (5x5), a damaged directory, and --fresh: each runs again.
+    lines, _ = reproduce(out, cells=5)
+    assert not any("reusing" in line for line in lines) and hf.load_result(out / "fig7").config.nx == 5
+    (out / "fig7" / "config.toml").write_text("not [[ toml")
+    lines, _ = reproduce(out, cells=5)
+    assert any(" fig7-cal: reusing" in line for line in lines)
+    assert not any(" fig7: reusing" in line for line in lines)
+    assert hf.load_result(out / "fig7").config.nx == 5
+    code, stdout, stderr = cli("reproduce", "--quick", "--only", "fig7", "--cells", "5", "--t-end",
+                               "0.2", "--out", out, "--doc", doc, "--fresh")
+    assert code == 0, stderr
+    assert "fig7: done" in stdout and "reusing" not in stdout
+
 def fracturing(name: str):
     """A loader: 'fig4' made to fracture (low thresholds, 12x12), 'fig7' misconfigured,
     every '-cal' scenario missing."""
@@ -207,3 +253,43 @@ def test_fig6_common_box_sizes_lower_d_of_curves_whose_sides_are_long():
     assert len(own) == len(common) == 3 and max(own) - min(own) < 0.01, own
     assert "no clear trend" in own_text
     assert common[2] == own[2] and common[0] < common[2] - 0.02, (own, common)
+
+
+def test_an_interrupted_reproduce_says_that_the_same_command_continues_it(cli, monkeypatch, tmp_path):
+    from hydrofrac.cli import EXIT_INTERRUPTED
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(rp, "reproduce", interrupted)
+    code, _, stderr = cli("reproduce", "--out", tmp_path / "out", "--doc", tmp_path / "R.md")
+    assert code == EXIT_INTERRUPTED
+    assert stderr.strip().count("\n") == 0 and "the same command continues it" in stderr
+
+
+def test_sigterm_during_a_reproduce_leaves_a_checkpoint_that_the_rerun_resumes(real_core, tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    from conftest import cli_env
+
+    out = tmp_path / "out"
+    # Full scale capped to 6x6 and 1000 s: the faithful fig7 runs to its 60 s equilibrium window.
+    args = ["reproduce", "--only", "fig7", "--cells", "6", "--t-end", "1000", "--out", str(out),
+            "--doc", str(tmp_path / "R.md")]
+    proc = subprocess.Popen([sys.executable, "-m", "hydrofrac.cli", *args], env=cli_env(),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 120
+    while not (out / "fig7" / "history.csv").is_file() and time.time() < deadline and proc.poll() is None:
+        time.sleep(0.1)
+    time.sleep(1.0)
+    assert proc.poll() is None, proc.communicate()
+    proc.send_signal(signal.SIGTERM)
+    stdout, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == 143, (stdout, stderr)
+    assert "Traceback" not in stderr and "terminated (SIGTERM)" in stderr, stderr
+    cfg = rp.shrink(hf.scenario("fig7"), rp.scale_for(False, cells=6, t_end=1000.0))
+    kind, sim = rp.previous_run(out / "fig7", cfg)
+    assert kind == "interrupted" and 0 < sim.time < 1000.0

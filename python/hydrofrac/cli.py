@@ -6,11 +6,12 @@ code 2; Ctrl-C during a run writes a checkpoint and exits with 130, SIGTERM like
 from __future__ import annotations
 
 import argparse
+import contextlib
 import datetime as _dt
 import os
 import sys
 from pathlib import Path
-from typing import Any, NoReturn, Optional, Sequence
+from typing import Any, Iterator, NoReturn, Optional, Sequence
 
 from .config import RESUMABLE_KEYS, Config, ConfigError, load_config
 from .io import RUN_FIGURES, foreign_entries, is_same_file, names_a_file
@@ -34,6 +35,23 @@ class Terminated(KeyboardInterrupt):
 
 def _on_sigterm(signum: int, frame: Any) -> None:
     raise Terminated()
+
+
+@contextlib.contextmanager
+def _sigterm_as_interrupt() -> Iterator[None]:
+    """SIGTERM raises :class:`Terminated` inside the block, so a run writes its checkpoint as on
+    Ctrl-C; outside the main thread (embedded) SIGTERM is left alone."""
+    import signal
+
+    try:
+        previous = signal.signal(signal.SIGTERM, _on_sigterm)
+    except ValueError:  # not the main thread
+        previous = None
+    try:
+        yield
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
 
 
 def _writable_dir(path: Path, option: str) -> None:
@@ -211,14 +229,9 @@ def cmd_run(args: argparse.Namespace) -> int:
         sim = Simulation(cfg)
         print(f"hydrofrac: running {cfg.name} -> {out}")
     sys.stdout.flush()
-    import signal
-
     try:
-        previous = signal.signal(signal.SIGTERM, _on_sigterm)
-    except ValueError:  # not the main thread (embedded): leave SIGTERM alone
-        previous = None
-    try:
-        result = sim.run(progress=not args.quiet, out_dir=out)
+        with _sigterm_as_interrupt():
+            result = sim.run(progress=not args.quiet, out_dir=out)
     except RunInterrupted as stop:
         where = f"; checkpoint {stop.checkpoint} (continue with: hydrofrac run --resume {out})" \
             if stop.checkpoint else ""
@@ -228,9 +241,6 @@ def cmd_run(args: argparse.Namespace) -> int:
     except core_error as err:
         _err(str(err))
         return EXIT_FAILURE
-    finally:
-        if previous is not None:
-            signal.signal(signal.SIGTERM, previous)
     print(f"hydrofrac: stopped at t = {sim.time:g} s ({result.stop_reason or 'end of run'}); "
           f"{sim.n_broken} broken beams; results in {out}")
     if sim.pump_start_time is not None:  # docs/MODEL.md §9a
@@ -422,8 +432,16 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     from .reproduce import reproduce
 
     only = args.only.split(",") if args.only else None
-    report = reproduce(args.out, quick=args.quick, only=only, cells=args.cells, t_end=args.t_end,
-                       doc=args.doc, log=lambda line: print(line, flush=True))
+    try:
+        with _sigterm_as_interrupt():
+            report = reproduce(args.out, quick=args.quick, only=only, cells=args.cells, t_end=args.t_end,
+                               doc=args.doc, log=lambda line: print(line, flush=True), fresh=args.fresh)
+    except KeyboardInterrupt as stop:
+        terminated = isinstance(stop, Terminated) or isinstance(stop.__context__, Terminated)
+        print(f"hydrofrac: reproduce {'terminated (SIGTERM)' if terminated else 'interrupted'}; the "
+              "same command continues it (finished runs are reused, the interrupted one resumes "
+              "from its checkpoint)", file=sys.stderr)
+        return EXIT_TERMINATED if terminated else EXIT_INTERRUPTED
     return EXIT_FAILURE if report.failed else EXIT_OK
 
 

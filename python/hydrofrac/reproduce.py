@@ -8,6 +8,11 @@ under ``out_dir/<scenario>/``, and writes the table between the markers
 ``<!-- reproduce:begin -->`` / ``<!-- reproduce:end -->`` of ``docs/REPRODUCTION.md`` (the rest
 of the file is kept byte for byte). A scenario that is not bundled or that fails fills its cells
 with "not bundled" / "failed: ..." and the others go on.
+
+The full scale takes hours, so a rerun into the same ``out_dir`` continues instead of starting
+over: a run directory that holds a finished run of the very config it would run is reused, one
+interrupted (Ctrl-C, SIGTERM, a periodic checkpoint of a killed run) resumes from its checkpoint,
+and anything else (another config, a damaged directory) is run again (``fresh`` runs all again).
 """
 from __future__ import annotations
 
@@ -24,7 +29,7 @@ from .config import Config, ConfigError, tomllib
 from .reproduce_metrics import METRICS, _one_line, ensemble_dimensions
 
 __all__ = ["Row", "Scale", "Report", "load_rows", "select_rows", "scale_for", "reproduce",
-           "render_table", "update_doc", "METRICS", "BEGIN", "END"]
+           "previous_run", "render_table", "update_doc", "METRICS", "BEGIN", "END"]
 
 BEGIN, END = "<!-- reproduce:begin -->", "<!-- reproduce:end -->"
 CALIBRATED_SUFFIX = "-cal"
@@ -166,8 +171,9 @@ class Runner:
     """Runs each scenario once (cached), writing ``out_dir/<name>/`` with its figures."""
 
     def __init__(self, out_dir: Path, scale: Scale, loader: Callable[[str], Optional[Config]],
-                 log: Callable[[str], None]):
+                 log: Callable[[str], None], fresh: bool = False):
         self.out_dir, self.scale, self.loader, self.log = out_dir, scale, loader, log
+        self.fresh = fresh
         self.outcomes: dict[str, Outcome] = {}
         self.ensembles: dict[str, Union[NotBundled, RunFailed, dict]] = {}
         self.count = 0
@@ -181,7 +187,17 @@ class Runner:
         self.log(f"reproduce: [{self.count}] {label}: {cfg.nx}x{cfg.ny}, t_end {t_end} -> {run_dir}")
         start = _wall.perf_counter()
         try:
-            result = Simulation(cfg).run(out_dir=run_dir)
+            kind, previous = ("none", None) if self.fresh else previous_run(run_dir, cfg)
+            if kind == "finished":
+                self.log(f"reproduce: [{self.count}] {label}: reusing the finished run in {run_dir} "
+                         "(--fresh runs it again)")
+                result = previous
+            else:
+                sim = previous if kind == "interrupted" else Simulation(cfg)
+                if kind == "interrupted":
+                    self.log(f"reproduce: [{self.count}] {label}: resuming at t = {sim.time:g} s "
+                             "from its checkpoint")
+                result = sim.run(out_dir=run_dir)
         except KeyboardInterrupt:
             raise
         except Exception as err:  # a diverging or misconfigured run must not stop the others
@@ -243,6 +259,39 @@ class Runner:
                 raw = runs
             self.ensembles[base] = raw
         return self.ensembles[base]
+
+
+def previous_run(run_dir: Path, cfg: Config) -> tuple[str, Any]:
+    """What ``run_dir`` holds of a run of exactly ``cfg``: ("finished", its Result) when the
+    run ended (a stop rule fired or it reached t_end), ("interrupted", a Simulation restored from
+    its checkpoint) when it did not and left one, else ("none", None): nothing, a run of another
+    config, or files that cannot be read, which are run again."""
+    from .io import load_result
+    from .simulation import CHECKPOINT_NAME, Simulation
+
+    if not (run_dir / "config.toml").is_file():
+        return "none", None
+    try:
+        previous = load_result(run_dir)
+        if previous.config == cfg and _ended(previous, cfg):
+            return "finished", previous
+        checkpoint = run_dir / CHECKPOINT_NAME
+        if checkpoint.is_file():
+            sim = Simulation.restore(checkpoint)
+            if sim.config == cfg:
+                return "interrupted", sim
+    except (OSError, ValueError, KeyError):  # damaged files (ConfigError is a ValueError): run again
+        pass
+    return "none", None
+
+
+def _ended(result: Any, cfg: Config) -> bool:
+    """True when the saved run stopped by a rule or reached t_end (an interrupted or failed
+    run saves its summary too, at an earlier time and without a stop reason)."""
+    if result.stop_reason:
+        return True
+    t = result.info.get("t")
+    return cfg.t_end is not None and isinstance(t, (int, float)) and t >= cfg.t_end - 0.5 * cfg.dt
 
 
 def _plot(result: Any, run_dir: Path, log: Callable[[str], None]) -> list[Path]:
@@ -355,18 +404,20 @@ def reproduce(out_dir: Union[str, Path] = DEFAULT_OUT, quick: bool = False,
               only: Optional[Sequence[str]] = None, cells: Optional[int] = None,
               t_end: Optional[float] = None, doc: Optional[Union[str, Path]] = None,
               loader: Callable[[str], Optional[Config]] = bundled_scenario,
-              log: Callable[[str], None] = print) -> Report:
+              log: Callable[[str], None] = print, fresh: bool = False) -> Report:
     """Run the rows' scenarios (faithful and calibrated) into ``out_dir`` and write the table.
 
     ``doc`` is the Markdown file to update (default: the source tree's docs/REPRODUCTION.md,
     else ``out_dir/REPRODUCTION.md``); ``loader`` maps a scenario name to a Config or None
-    (not bundled). Bad options raise ConfigError before anything runs.
+    (not bundled). Finished runs already in ``out_dir`` are reused and interrupted ones
+    resumed (:func:`previous_run`), unless ``fresh``. Bad options raise ConfigError before
+    anything runs.
     """
     rows_all = load_rows()
     rows = select_rows(rows_all, only)
     scale = scale_for(quick, cells, t_end)
     out = Path(out_dir)
-    runner = Runner(out, scale, loader, log)
+    runner = Runner(out, scale, loader, log, fresh)
     report = Report()
     for row in rows:
         faithful, bad_f = measure(row, runner, row.scenarios)
@@ -450,6 +501,9 @@ def add_arguments(parser: Any) -> Any:
                         help=f"output directory (default {DEFAULT_OUT})")
     parser.add_argument("--only",
                         help="comma-separated row ids (e.g. fig4,fig7; fig12 = both Fig. 12 rows)")
+    parser.add_argument("--fresh", action="store_true",
+                        help="run every scenario again (by default a rerun into the same --out "
+                        "reuses the finished runs of the same config and resumes an interrupted one)")
     parser.add_argument("--cells", type=int, help="cap nx and ny further (tests)")
     parser.add_argument("--t-end", type=float, dest="t_end", help="cap the end time further (s; tests)")
     parser.add_argument("--doc", help="Markdown file whose marked table is rewritten "
