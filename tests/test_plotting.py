@@ -150,6 +150,33 @@ def test_fracture_gif(result, tmp_path):
     assert not list(tmp_path.glob("*.tmp.*"))
 
 
+def test_fracture_gif_spreads_at_most_max_frames_over_the_snapshots(tmp_path):
+    from PIL import Image
+
+    times = np.linspace(0.0, 2600.0, 25)
+    many = make_result()
+    many.snapshots = [make_snapshot(t, 5.0 + t / 130.0, False) for t in times]
+    drawn = []
+    draw = plotting._draw_fracture_map
+
+    def spy(ax, res, index, limits):
+        drawn.append(index)
+        return draw(ax, res, index, limits)
+
+    plotting._draw_fracture_map = spy
+    try:
+        path = plotting.fracture_gif(many, tmp_path / "many.gif", max_frames=7)
+    finally:
+        plotting._draw_fracture_map = draw
+    with Image.open(path) as gif:
+        assert gif.n_frames <= 7
+    frames = sorted(set(drawn))
+    assert frames[0] == 0 and frames[-1] == 24 and len(frames) == 7
+    assert max(np.diff(frames)) - min(np.diff(frames)) <= 1  # evenly spread
+    with pytest.raises(ValueError, match="max_frames"):
+        plotting.fracture_gif(many, tmp_path / "bad.gif", max_frames=1)
+
+
 def test_plot_run_writes_everything(result, tmp_path):
     paths = plotting.plot_run(result, tmp_path)
     names = {p.name for p in paths}

@@ -378,13 +378,20 @@ def box_counting_plot(fit) -> Figure:
 
 
 @_styled
-def fracture_gif(res, path: Union[str, os.PathLike], fps: int = 4) -> Path:
-    """Animated GIF of :func:`fracture_map` over all snapshots (PillowWriter); returns path."""
+def fracture_gif(res, path: Union[str, os.PathLike], fps: int = 4, max_frames: int = 60) -> Path:
+    """Animated GIF of :func:`fracture_map` over the snapshots (PillowWriter); returns path.
+
+    At most ``max_frames`` frames, evenly spread over the snapshots with the first and the
+    last among them: a frame costs ~0.3 s to draw, and a run with hundreds of snapshots (the
+    faithful fig11 keeps 261) would spend minutes on its animation."""
     from matplotlib.animation import FuncAnimation, PillowWriter
 
     snaps = _snapshots(res)
     if not snaps:
         raise ValueError("the result has no snapshots to animate")
+    if isinstance(max_frames, bool) or not isinstance(max_frames, int) or max_frames < 2:
+        raise ValueError(f"max_frames: must be an integer >= 2, got {max_frames!r}")
+    frames = sorted({round(k) for k in np.linspace(0, len(snaps) - 1, min(len(snaps), max_frames))})
     fig, (ax,) = _new_figure(figsize=(5.6, 5.6))
     limits = _domain_limits(res)
 
@@ -394,7 +401,7 @@ def fracture_gif(res, path: Union[str, os.PathLike], fps: int = 4) -> Path:
         return []
 
     path = Path(path)
-    animation = FuncAnimation(fig, draw, frames=len(snaps), blit=False)
+    animation = FuncAnimation(fig, draw, frames=frames, blit=False)
     temporary = path.with_name(path.stem + ".tmp.gif")
     animation.save(temporary, writer=PillowWriter(fps=fps), dpi=100)
     os.replace(temporary, path)
