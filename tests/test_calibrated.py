@@ -107,6 +107,30 @@ def test_quasi_static_reproduces_the_dynamic_injection():
     assert qs[4] < 0.5 * dyn[4]
 
 
+
+def test_quasi_static_reproduces_the_dynamic_faithful_injection():
+    """The faithful fig11 (Table I) runs in quasi-static loading: at 8x8 over its first 30 s it
+    gives the dynamic run's pressure and lost volume within 1e-4 and its fracture volume (the
+    hole's elastic opening, ~1e-4 m^3, which lags by a little while the clock runs ahead) within
+    5 %, in a fraction of the steps (measured: 2.4e-5, 1.1e-5, 1.9 %; 18,358 vs 300,000 steps;
+    at full size to 2600 s, docs/PERFORMANCE.md)."""
+    base = hf.scenario("fig11")
+    assert base.loading == "quasi_static"
+    runs = {}
+    for loading in ("dynamic", "quasi_static"):
+        cfg = base.replace(nx=8, ny=8, t_end=30.0, leakoff_spacing=2.0, loading=loading)
+        sim = hf.Simulation(cfg)
+        res = sim.run(record_every=1.0, snapshot_every=None, checkpoint_every=None)
+        assert sim.n_broken == 0  # Table I's 2 % thresholds: nothing breaks
+        runs[loading] = (res.history.set_index("t"), sim._sim.step_count)
+    (dyn, dyn_steps), (qs, qs_steps) = runs["dynamic"], runs["quasi_static"]
+    late = dyn.index[dyn.index >= 5.0]
+    assert len(late) >= 25 and set(late) <= set(qs.index)
+    for column, rel in (("p", 1e-4), ("V_lost", 1e-4), ("V", 0.05)):
+        np.testing.assert_allclose(qs.loc[late, column], dyn.loc[late, column], rtol=rel, err_msg=column)
+    assert dyn.loc[late, "p"].iloc[-1] > 3e5 and dyn.loc[late, "V_lost"].iloc[-1] < 0  # a ramp, leak-in
+    assert qs_steps < 0.2 * dyn_steps
+
 def test_injection_efficiency_is_the_stored_volume():
     """Eq. (15) from the lost volume equals the volume stored in the well (Eq. 14: S p / (rho_f
     g)) and in the fracture over the volume injected, at every record of a run that breaks and

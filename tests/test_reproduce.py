@@ -179,12 +179,12 @@ def test_quick_scale_runs_the_quasi_static_scenarios_to_their_bundled_end():
     that end (and the records) for the quasi-static scenarios and caps only the dynamic ones;
     an explicit ``--t-end`` caps every run."""
     quick = rp.scale_for(True)
-    cal, faithful = hf.scenario("fig11-cal"), hf.scenario("fig11")
-    assert cal.loading == "quasi_static" and faithful.loading == "dynamic"
+    cal, dynamic = hf.scenario("fig11-cal"), hf.scenario("fig7")
+    assert cal.loading == "quasi_static" and dynamic.loading == "dynamic"
     shrunk = rp.shrink(cal, quick)
     assert (shrunk.nx, shrunk.ny, shrunk.t_end) == (10, 10, cal.t_end)
     assert shrunk.record_every == cal.record_every and shrunk.quasi_static_sync_every == cal.quasi_static_sync_every
-    assert rp.shrink(faithful, quick).t_end == 2.0
+    assert rp.shrink(dynamic, quick).t_end == 2.0
     assert rp.shrink(cal, rp.scale_for(True, cells=6)).t_end == cal.t_end
     assert rp.shrink(cal, rp.scale_for(True, t_end=0.2)).t_end == 0.2
     assert rp.shrink(cal, rp.scale_for(False)) == cal
