@@ -107,7 +107,6 @@ def test_quasi_static_reproduces_the_dynamic_injection():
     assert qs[4] < 0.5 * dyn[4]
 
 
-
 def test_quasi_static_reproduces_the_dynamic_faithful_injection():
     """The faithful fig11 (Table I) runs in quasi-static loading: at 8x8 over its first 30 s it
     gives the dynamic run's pressure and lost volume within 1e-4 and its fracture volume (the
@@ -122,7 +121,7 @@ def test_quasi_static_reproduces_the_dynamic_faithful_injection():
         sim = hf.Simulation(cfg)
         res = sim.run(record_every=1.0, snapshot_every=None, checkpoint_every=None)
         assert sim.n_broken == 0  # Table I's 2 % thresholds: nothing breaks
-        runs[loading] = (res.history.set_index("t"), sim._sim.step_count)
+        runs[loading] = (res.history.set_index("t"), sim.step_count)
     (dyn, dyn_steps), (qs, qs_steps) = runs["dynamic"], runs["quasi_static"]
     late = dyn.index[dyn.index >= 5.0]
     assert len(late) >= 25 and set(late) <= set(qs.index)

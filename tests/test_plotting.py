@@ -150,7 +150,7 @@ def test_fracture_gif(result, tmp_path):
     assert not list(tmp_path.glob("*.tmp.*"))
 
 
-def test_fracture_gif_spreads_at_most_max_frames_over_the_snapshots(tmp_path):
+def test_fracture_gif_spreads_at_most_max_frames_over_the_snapshots(tmp_path, monkeypatch):
     from PIL import Image
 
     times = np.linspace(0.0, 2600.0, 25)
@@ -163,11 +163,8 @@ def test_fracture_gif_spreads_at_most_max_frames_over_the_snapshots(tmp_path):
         drawn.append(index)
         return draw(ax, res, index, limits)
 
-    plotting._draw_fracture_map = spy
-    try:
-        path = plotting.fracture_gif(many, tmp_path / "many.gif", max_frames=7)
-    finally:
-        plotting._draw_fracture_map = draw
+    monkeypatch.setattr(plotting, "_draw_fracture_map", spy)
+    path = plotting.fracture_gif(many, tmp_path / "many.gif", max_frames=7)
     with Image.open(path) as gif:
         assert gif.n_frames <= 7
     frames = sorted(set(drawn))

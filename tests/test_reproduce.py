@@ -54,9 +54,11 @@ def test_cli_quick_subset_writes_runs_figures_and_keeps_the_rest_of_the_doc(real
     assert re.match(r"\d+\.\d MPa, within 5 % of it from t = [\d.]+ s; stopped at 0\.2 s", rows["fig7"][2]), rows["fig7"]
 
 
-
-def test_a_rerun_reuses_finished_runs_resumes_an_interrupted_one_and_reruns_the_rest(real_core, cli, tmp_path):
+def test_a_rerun_reuses_finished_runs_resumes_an_interrupted_one_and_reruns_the_rest(
+        real_core, cli, tmp_path, monkeypatch):
     import pandas as pd
+
+    from hydrofrac import reproduce_reuse as reuse
 
     doc = tmp_path / "R.md"
 
@@ -73,21 +75,27 @@ def test_a_rerun_reuses_finished_runs_resumes_an_interrupted_one_and_reruns_the_
     lines, again = reproduce(out)
     assert sum("reusing the finished run" in line for line in lines) == 2  # fig7 and fig7-cal
     assert again == first and (out / "fig7" / "history.csv").read_bytes() == history
+    assert "Of its 2 runs, 2 were reused finished and 0 resumed" in doc.read_text()
 
-    # Interrupted half way, with a checkpoint: resumed, and it ends as the uninterrupted run.
+    # Stopped half way with a checkpoint (as Ctrl-C leaves it): resumed, ending as the whole run.
     cfg = rp.shrink(hf.scenario("fig7"), rp.scale_for(True, cells=6, t_end=0.2))
-    part = tmp_path / "part"
+    part = tmp_path / "part" / "fig7"
+    reuse.mark(part, reuse.build_fingerprint())
     sim = hf.Simulation(cfg)
-    sim.run(until=0.1, out_dir=part / "fig7")
-    sim.checkpoint(part / "fig7" / "checkpoint.h5")
-    lines, resumed = reproduce(part)
+    sim.run(until=0.1, out_dir=part)
+    sim.checkpoint(part / "checkpoint.h5")
+    lines, resumed = reproduce(part.parent)
     assert any("fig7: resuming at t = 0.1 s" in line for line in lines), lines
     assert resumed == first
-    whole, cont = hf.load_result(out / "fig7"), hf.load_result(part / "fig7")
+    whole, cont = hf.load_result(out / "fig7"), hf.load_result(part)
     pd.testing.assert_frame_equal(cont.history, whole.history)
     pd.testing.assert_frame_equal(cont.events, whole.events)
 
-    # Another config (5x5), a damaged directory, and --fresh: each runs again.
+    # Another build, another config (5x5), a damaged directory, --fresh: each runs again.
+    monkeypatch.setattr(rp, "build_fingerprint", lambda: "another build")
+    lines, _ = reproduce(out)
+    assert not any("reusing" in line for line in lines)
+    monkeypatch.undo()
     lines, _ = reproduce(out, cells=5)
     assert not any("reusing" in line for line in lines) and hf.load_result(out / "fig7").config.nx == 5
     (out / "fig7" / "config.toml").write_text("not [[ toml")
@@ -99,6 +107,35 @@ def test_a_rerun_reuses_finished_runs_resumes_an_interrupted_one_and_reruns_the_
                                "0.2", "--out", out, "--doc", doc, "--fresh")
     assert code == 0, stderr
     assert "fig7: done" in stdout and "reusing" not in stdout
+
+
+def test_a_summary_that_does_not_match_its_files_is_not_a_finished_run(real_core, tmp_path):
+    """A run killed outright leaves the files of its own start beside whatever summary was
+    there (a Ctrl-C while the last records are written, too): only a summary whose counts match
+    the history, events and snapshots marks a finished run."""
+    import json
+
+    from hydrofrac import reproduce_reuse as reuse
+
+    cfg = rp.shrink(hf.scenario("fig7"), rp.scale_for(True, cells=6, t_end=0.2))
+    run, build = tmp_path / "fig7", reuse.build_fingerprint()
+    reuse.mark(run, build)
+    hf.Simulation(cfg).run(out_dir=run)
+    assert reuse.previous_run(run, cfg, build)[0] is reuse.Previous.FINISHED
+    assert reuse.previous_run(run, cfg, "another build")[0] is reuse.Previous.NONE
+    finished = json.loads((run / "summary.json").read_text())
+    # A new run of the same config starts (removing the summary) and is killed half way.
+    hf.Simulation(cfg).run(until=0.1, out_dir=run)
+    assert reuse.previous_run(run, cfg, build)[0] is reuse.Previous.NONE  # its summary: no stop rule
+    (run / "summary.json").write_text(json.dumps(finished))  # the old run's summary, stale
+    assert reuse.previous_run(run, cfg, build)[0] is reuse.Previous.NONE
+    # The run loop removes a summary when a run starts.
+    sim = hf.Simulation(cfg)
+    sim.run(until=0.0, out_dir=tmp_path / "empty")
+    (tmp_path / "empty" / "summary.json").write_text(json.dumps(finished))
+    sim.run(until=0.05, out_dir=tmp_path / "empty")
+    assert json.loads((tmp_path / "empty" / "summary.json").read_text())["t"] < finished["t"]
+
 
 def fracturing(name: str):
     """A loader: 'fig4' made to fracture (low thresholds, 12x12), 'fig7' misconfigured,
@@ -273,23 +310,31 @@ def test_sigterm_during_a_reproduce_leaves_a_checkpoint_that_the_rerun_resumes(r
     import sys
     import time
 
+    import pandas as pd
     from conftest import cli_env
 
     out = tmp_path / "out"
     # Full scale capped to 6x6 and 1000 s: the faithful fig7 runs to its 60 s equilibrium window.
-    args = ["reproduce", "--only", "fig7", "--cells", "6", "--t-end", "1000", "--out", str(out),
-            "--doc", str(tmp_path / "R.md")]
-    proc = subprocess.Popen([sys.executable, "-m", "hydrofrac.cli", *args], env=cli_env(),
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    args = [sys.executable, "-m", "hydrofrac.cli", "reproduce", "--only", "fig7", "--cells", "6",
+            "--t-end", "1000", "--out", str(out), "--doc", str(tmp_path / "R.md")]
+    proc = subprocess.Popen(args, env=cli_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    history = out / "fig7" / "history.csv"
     deadline = time.time() + 120
-    while not (out / "fig7" / "history.csv").is_file() and time.time() < deadline and proc.poll() is None:
-        time.sleep(0.1)
-    time.sleep(1.0)
+    while time.time() < deadline and proc.poll() is None and (
+            not history.is_file() or len(history.read_text().splitlines()) < 4):
+        time.sleep(0.05)
     assert proc.poll() is None, proc.communicate()
     proc.send_signal(signal.SIGTERM)
     stdout, stderr = proc.communicate(timeout=120)
     assert proc.returncode == 143, (stdout, stderr)
     assert "Traceback" not in stderr and "terminated (SIGTERM)" in stderr, stderr
+    assert len(stderr.strip().splitlines()) == 1, stderr
+
+    again = subprocess.run(args, env=cli_env(), capture_output=True, text=True, timeout=300)
+    assert again.returncode == 0, again.stderr
+    assert "fig7: resuming at t = " in again.stdout, again.stdout
     cfg = rp.shrink(hf.scenario("fig7"), rp.scale_for(False, cells=6, t_end=1000.0))
-    kind, sim = rp.previous_run(out / "fig7", cfg)
-    assert kind == "interrupted" and 0 < sim.time < 1000.0
+    hf.Simulation(cfg).run(out_dir=tmp_path / "whole")
+    whole, resumed = hf.load_result(tmp_path / "whole"), hf.load_result(out / "fig7")
+    assert resumed.stop_reason == whole.stop_reason == "equilibrium"
+    pd.testing.assert_frame_equal(resumed.history, whole.history)

@@ -44,14 +44,22 @@ def _sigterm_as_interrupt() -> Iterator[None]:
     import signal
 
     try:
-        previous = signal.signal(signal.SIGTERM, _on_sigterm)
+        previous, installed = signal.signal(signal.SIGTERM, _on_sigterm), True
     except ValueError:  # not the main thread
-        previous = None
+        previous, installed = None, False
     try:
         yield
     finally:
-        if previous is not None:
-            signal.signal(signal.SIGTERM, previous)
+        if installed:  # previous is None when a handler was set outside Python: SIG_DFL then
+            signal.signal(signal.SIGTERM, signal.SIG_DFL if previous is None else previous)
+
+
+def _interruption(stop: BaseException) -> tuple[str, int]:
+    """("terminated (SIGTERM)", 143) or ("interrupted", 130) for a KeyboardInterrupt, which
+    may be a RunInterrupted raised while handling the Terminated of :func:`_on_sigterm`."""
+    if isinstance(stop, Terminated) or isinstance(stop.__context__, Terminated):
+        return "terminated (SIGTERM)", EXIT_TERMINATED
+    return "interrupted", EXIT_INTERRUPTED
 
 
 def _writable_dir(path: Path, option: str) -> None:
@@ -235,9 +243,9 @@ def cmd_run(args: argparse.Namespace) -> int:
     except RunInterrupted as stop:
         where = f"; checkpoint {stop.checkpoint} (continue with: hydrofrac run --resume {out})" \
             if stop.checkpoint else ""
-        what = "terminated (SIGTERM)" if isinstance(stop.__context__, Terminated) else "interrupted"
+        what, code = _interruption(stop)
         print(f"hydrofrac: {what} at t = {sim.time:g} s{where}", file=sys.stderr)
-        return EXIT_TERMINATED if what.startswith("terminated") else EXIT_INTERRUPTED
+        return code
     except core_error as err:
         _err(str(err))
         return EXIT_FAILURE
@@ -437,11 +445,10 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
             report = reproduce(args.out, quick=args.quick, only=only, cells=args.cells, t_end=args.t_end,
                                doc=args.doc, log=lambda line: print(line, flush=True), fresh=args.fresh)
     except KeyboardInterrupt as stop:
-        terminated = isinstance(stop, Terminated) or isinstance(stop.__context__, Terminated)
-        print(f"hydrofrac: reproduce {'terminated (SIGTERM)' if terminated else 'interrupted'}; the "
-              "same command continues it (finished runs are reused, the interrupted one resumes "
-              "from its checkpoint)", file=sys.stderr)
-        return EXIT_TERMINATED if terminated else EXIT_INTERRUPTED
+        what, code = _interruption(stop)
+        print(f"hydrofrac: reproduce {what}; the same command continues it (finished runs are "
+              "reused, the interrupted one resumes from its checkpoint)", file=sys.stderr)
+        return code
     return EXIT_FAILURE if report.failed else EXIT_OK
 
 

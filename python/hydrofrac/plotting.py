@@ -386,11 +386,11 @@ def fracture_gif(res, path: Union[str, os.PathLike], fps: int = 4, max_frames: i
     faithful fig11 keeps 261) would spend minutes on its animation."""
     from matplotlib.animation import FuncAnimation, PillowWriter
 
+    if isinstance(max_frames, bool) or not isinstance(max_frames, int) or max_frames < 2:
+        raise ValueError(f"max_frames: must be an integer >= 2, got {max_frames!r}")
     snaps = _snapshots(res)
     if not snaps:
         raise ValueError("the result has no snapshots to animate")
-    if isinstance(max_frames, bool) or not isinstance(max_frames, int) or max_frames < 2:
-        raise ValueError(f"max_frames: must be an integer >= 2, got {max_frames!r}")
     frames = sorted({round(k) for k in np.linspace(0, len(snaps) - 1, min(len(snaps), max_frames))})
     fig, (ax,) = _new_figure(figsize=(5.6, 5.6))
     limits = _domain_limits(res)

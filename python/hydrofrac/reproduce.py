@@ -27,9 +27,10 @@ from typing import Any, Callable, Optional, Sequence, Union
 
 from .config import Config, ConfigError, tomllib
 from .reproduce_metrics import METRICS, _one_line, ensemble_dimensions
+from .reproduce_reuse import Previous, build_fingerprint, mark, previous_run
 
 __all__ = ["Row", "Scale", "Report", "load_rows", "select_rows", "scale_for", "reproduce",
-           "previous_run", "render_table", "update_doc", "METRICS", "BEGIN", "END"]
+           "render_table", "update_doc", "METRICS", "BEGIN", "END"]
 
 BEGIN, END = "<!-- reproduce:begin -->", "<!-- reproduce:end -->"
 CALIBRATED_SUFFIX = "-cal"
@@ -168,36 +169,44 @@ def bundled_scenario(name: str) -> Optional[Config]:
 
 
 class Runner:
-    """Runs each scenario once (cached), writing ``out_dir/<name>/`` with its figures."""
+    """Runs each scenario once (cached), writing ``out_dir/<name>/`` with its figures;
+    ``previous`` counts the runs by what their directory held (reused, resumed, run anew)."""
 
     def __init__(self, out_dir: Path, scale: Scale, loader: Callable[[str], Optional[Config]],
                  log: Callable[[str], None], fresh: bool = False):
         self.out_dir, self.scale, self.loader, self.log = out_dir, scale, loader, log
         self.fresh = fresh
+        self.previous = {kind: 0 for kind in Previous}
         self.outcomes: dict[str, Outcome] = {}
         self.ensembles: dict[str, Union[NotBundled, RunFailed, dict]] = {}
         self.count = 0
 
     def run_config(self, label: str, cfg: Config, run_dir: Path, plots: bool = True) -> Outcome:
-        """One run of ``cfg`` into ``run_dir``; any error becomes a RunFailed."""
+        """One run of ``cfg`` into ``run_dir`` (reused when the directory holds that run
+        finished, resumed when it holds it interrupted, unless ``fresh``); any error becomes a
+        RunFailed."""
         from .simulation import Simulation
 
         self.count += 1
         t_end = "none" if cfg.t_end is None else f"{cfg.t_end:g} s"
         self.log(f"reproduce: [{self.count}] {label}: {cfg.nx}x{cfg.ny}, t_end {t_end} -> {run_dir}")
         start = _wall.perf_counter()
+        build = build_fingerprint()
         try:
-            kind, previous = ("none", None) if self.fresh else previous_run(run_dir, cfg)
-            if kind == "finished":
+            kind, previous = (Previous.NONE, None) if self.fresh else previous_run(run_dir, cfg, build)
+            self.previous[kind] += 1
+            if kind is Previous.FINISHED:
                 self.log(f"reproduce: [{self.count}] {label}: reusing the finished run in {run_dir} "
                          "(--fresh runs it again)")
                 result = previous
+            elif kind is Previous.INTERRUPTED:
+                self.log(f"reproduce: [{self.count}] {label}: resuming at t = {previous.time:g} s "
+                         "from its checkpoint")
+                mark(run_dir, build)
+                result = previous.run(out_dir=run_dir)
             else:
-                sim = previous if kind == "interrupted" else Simulation(cfg)
-                if kind == "interrupted":
-                    self.log(f"reproduce: [{self.count}] {label}: resuming at t = {sim.time:g} s "
-                             "from its checkpoint")
-                result = sim.run(out_dir=run_dir)
+                mark(run_dir, build)
+                result = Simulation(cfg).run(out_dir=run_dir)
         except KeyboardInterrupt:
             raise
         except Exception as err:  # a diverging or misconfigured run must not stop the others
@@ -259,39 +268,6 @@ class Runner:
                 raw = runs
             self.ensembles[base] = raw
         return self.ensembles[base]
-
-
-def previous_run(run_dir: Path, cfg: Config) -> tuple[str, Any]:
-    """What ``run_dir`` holds of a run of exactly ``cfg``: ("finished", its Result) when the
-    run ended (a stop rule fired or it reached t_end), ("interrupted", a Simulation restored from
-    its checkpoint) when it did not and left one, else ("none", None): nothing, a run of another
-    config, or files that cannot be read, which are run again."""
-    from .io import load_result
-    from .simulation import CHECKPOINT_NAME, Simulation
-
-    if not (run_dir / "config.toml").is_file():
-        return "none", None
-    try:
-        previous = load_result(run_dir)
-        if previous.config == cfg and _ended(previous, cfg):
-            return "finished", previous
-        checkpoint = run_dir / CHECKPOINT_NAME
-        if checkpoint.is_file():
-            sim = Simulation.restore(checkpoint)
-            if sim.config == cfg:
-                return "interrupted", sim
-    except (OSError, ValueError, KeyError):  # damaged files (ConfigError is a ValueError): run again
-        pass
-    return "none", None
-
-
-def _ended(result: Any, cfg: Config) -> bool:
-    """True when the saved run stopped by a rule or reached t_end (an interrupted or failed
-    run saves its summary too, at an earlier time and without a stop reason)."""
-    if result.stop_reason:
-        return True
-    t = result.info.get("t")
-    return cfg.t_end is not None and isinstance(t, (int, float)) and t >= cfg.t_end - 0.5 * cfg.dt
 
 
 def _plot(result: Any, run_dir: Path, log: Callable[[str], None]) -> list[Path]:
@@ -410,7 +386,7 @@ def reproduce(out_dir: Union[str, Path] = DEFAULT_OUT, quick: bool = False,
     ``doc`` is the Markdown file to update (default: the source tree's docs/REPRODUCTION.md,
     else ``out_dir/REPRODUCTION.md``); ``loader`` maps a scenario name to a Config or None
     (not bundled). Finished runs already in ``out_dir`` are reused and interrupted ones
-    resumed (:func:`previous_run`), unless ``fresh``. Bad options raise ConfigError before
+    resumed (:mod:`hydrofrac.reproduce_reuse`), unless ``fresh``. Bad options raise ConfigError before
     anything runs.
     """
     rows_all = load_rows()
@@ -428,7 +404,7 @@ def reproduce(out_dir: Union[str, Path] = DEFAULT_OUT, quick: bool = False,
     if any(row.ensemble for row in rows):
         _plot_ensembles(runner, out / "fig6", log)
     target = Path(doc) if doc is not None else (source_doc() or out / "REPRODUCTION.md")
-    header = _header(scale, rows, rows_all, quick, only, cells, t_end)
+    header = _header(scale, rows, rows_all, quick, only, cells, t_end, runner.previous)
     report.doc = update_doc(target, lambda old: render_table(rows_all, report.cells, header, old))
     log(f"reproduce: table written to {report.doc}"
         + (f"; failed rows: {', '.join(report.failed)}" if report.failed else ""))
@@ -436,7 +412,8 @@ def reproduce(out_dir: Union[str, Path] = DEFAULT_OUT, quick: bool = False,
 
 
 def _header(scale: Scale, rows: list[Row], rows_all: list[Row], quick: bool,
-            only: Optional[Sequence[str]], cells: Optional[int], t_end: Optional[float]) -> str:
+            only: Optional[Sequence[str]], cells: Optional[int], t_end: Optional[float],
+            previous: Optional[dict] = None) -> str:
     command = "hydrofrac reproduce" + (" --quick" if quick else "")
     command += f" --only {','.join(only)}" if only else ""
     command += f" --cells {cells}" if cells is not None else ""
@@ -455,6 +432,12 @@ def _header(scale: Scale, rows: list[Row], rows_all: list[Row], quick: bool,
     if len(rows) < len(rows_all):
         text += (f" Only rows {', '.join(r.id for r in rows)} were regenerated; other rows, "
                  "if any, are from an earlier run.")
+    counts = previous or {}
+    reused, resumed = counts.get(Previous.FINISHED, 0), counts.get(Previous.INTERRUPTED, 0)
+    if reused or resumed:
+        total = sum(counts.values())
+        text += (f" Of its {total} runs, {reused} were reused finished and {resumed} resumed from "
+                 "an earlier `hydrofrac reproduce` by the same build.")
     return text + " Edit the Paper and Reason columns in `python/hydrofrac/reproduction_notes.toml`."
 
 

@@ -520,6 +520,9 @@ class _RunLoop:
             self.out_dir.mkdir(parents=True, exist_ok=True)
             from .config import save_config
 
+            # A summary is written when the run ends; one left by a run before would describe
+            # this run's files if it were killed (hydrofrac reproduce takes a summary as done).
+            (self.out_dir / "summary.json").unlink(missing_ok=True)
             save_config(self.sim.config, self.out_dir / "config.toml")
             # history.csv grows row by row, so a killed run keeps its history so far.
             self.history = HistoryFile(self.out_dir / "history.csv", st.rows)
