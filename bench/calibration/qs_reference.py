@@ -8,6 +8,8 @@ t >= 2000 s), area, broken beams, and V, V_lost, the lost rate and Eq. (15)'s ef
 with its relative difference. The default reference, `reference/fig11-cal-25x25-dynamic`, is
 the full-size dynamic run of the bundled fig11-cal (2026-12-25, 26,000,000 steps, 2 h 14 min):
 `hydrofrac run fig11-cal --set 'loading="dynamic"'`.
+`reference/fig11-25x25-dynamic` is the faithful fig11's (Table I, no break; 26,000,000 steps, 2 h 3 min),
+its history kept every 5 s: `python bench/calibration/qs_reference.py RUN_DIR reference/fig11-25x25-dynamic`.
 """
 import sys
 from pathlib import Path
